@@ -1,0 +1,49 @@
+"""fcu process entry: `python -m fcu` (or `fcuemu fcu`). Argument parsing only."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+HIL_BASE_PORT = 4560
+API_BASE_PORT = 14540
+GCS_PORT = 14550
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--instance", type=int, default=0, help="N: sysid 1+N, API link to 14540+N, HIL 4560+N")
+    p.add_argument("--sysid", type=int, default=None, help="MAVLink system id (default 1 + instance)")
+    p.add_argument("--hil", default=None, help="link to the sim: udpout:HOST:PORT (default 127.0.0.1:4560+N) "
+                   "or serial:DEVICE:BAUD")
+    p.add_argument("--mavlink", action="append", default=[], metavar="URL",
+                   help="extra MAVLink endpoint (udpin:, udpout:, tcpin:, serial:DEV:BAUD); repeatable")
+    p.add_argument("--no-api-link", action="store_true", help="do not stream to 127.0.0.1:14540+N")
+    p.add_argument("--no-gcs-link", action="store_true", help="do not stream to 127.0.0.1:14550")
+    p.add_argument("--params", default=None, metavar="FILE",
+                   help="load parameters from FILE and save every change to it atomically")
+    p.add_argument("--defaults", default=None, metavar="FILE",
+                   help="airframe defaults (JSON name -> value), below --params in precedence")
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="set a parameter at start")
+    p.add_argument("--airframe-name", default="custom", help="name reported to clients")
+    p.add_argument("--log-dir", default=None, help="write fcu.tlog and fcu_steps.bin here")
+    p.add_argument("--realtime", action="store_true", help="monotonic-deadline loop (no lockstep)")
+    p.add_argument("--peer-timeout", type=float, default=1.0, help="wall seconds of sim silence before failing safe")
+    p.add_argument("--truth", action="store_true", help="DEBUG ONLY: control on the sim's ground truth")
+    p.add_argument("--utc-start", type=float, default=1767225600.0,
+                   help="unix time at vehicle time 0 (default 2026-01-01, fixed for determinism)")
+
+
+def run(args) -> int:
+    from .process import run as run_process
+
+    return run_process(args)
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m fcu", description="fcuemu firmware process")
+    add_arguments(p)
+    return run(p.parse_args(argv))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,160 @@
+"""COMMAND_LONG / COMMAND_INT: one handler per MAV_CMD, each returning a CommandResult.
+
+The VehicleInterface acks every copy of a command (MAVSDK retransmits after 0.5 s),
+answering a retransmission (confirmation > 0) of a command it already executed with the
+same result instead of executing it twice. A refusal's reason goes out as STATUSTEXT.
+"""
+
+from __future__ import annotations
+
+import math
+
+from ..commander.result import OK, CommandResult, IN_PROGRESS, UNSUPPORTED, denied, rejected
+from ..modes import mode_by_custom
+from .dialect import mavlink as m
+
+FORCE_MAGIC = 21196
+SIM_CONTROL_CMD = 31010  # MAV_CMD_USER_1: time control, relayed to the sim (see sim/link.py)
+
+
+def _nan(x: float) -> bool:
+    return x != x
+
+
+def cmd_arm_disarm(v, c, t_us):
+    fw = v.fw
+    force = int(round(c.param2)) == FORCE_MAGIC if not _nan(c.param2) else False
+    if c.param1 >= 0.5:
+        return fw.commander.request_arm(t_us, force)
+    return fw.commander.request_disarm(t_us, force)
+
+
+def cmd_takeoff(v, c, t_us):
+    alt = c.param7 if c.get_type() == "COMMAND_LONG" else c.z
+    return v.fw.commander.takeoff(t_us, None if _nan(alt) else float(alt))
+
+
+def cmd_land(v, c, t_us):
+    return v.fw.commander.land(t_us)
+
+
+def cmd_rtl(v, c, t_us):
+    return v.fw.commander.rtl(t_us)
+
+
+def cmd_set_mode(v, c, t_us):
+    base = 0 if _nan(c.param1) else int(c.param1)
+    if not base & m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+        return denied("DO_SET_MODE: only PX4 custom modes are supported")
+    main = 0 if _nan(c.param2) else int(c.param2)
+    sub = 0 if _nan(c.param3) else int(c.param3)
+    cls = mode_by_custom((main << 16) | (sub << 24))
+    if cls is None:
+        return CommandResult(UNSUPPORTED, f"unknown PX4 mode main {main} sub {sub}")
+    return v.fw.commander.request_mode(cls.name, t_us)
+
+
+def cmd_reposition(v, c, t_us):
+    fw = v.fw
+    if c.get_type() != "COMMAND_INT":
+        return denied("DO_REPOSITION must come as COMMAND_INT")
+    if not fw.estimate.global_valid:
+        return rejected("Reposition denied: no global position")
+    e = fw.estimate
+    if c.x == 0 and c.y == 0:
+        lat, lon, _ = fw.local_to_global(e.pos_ned_m)
+    else:
+        lat, lon = c.x * 1e-7, c.y * 1e-7
+    if _nan(c.z):
+        alt = fw.ref_alt_amsl_m() - e.pos_ned_m[2]
+    elif c.frame in (m.MAV_FRAME_GLOBAL_RELATIVE_ALT, m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT):
+        alt = fw.home.alt_amsl_m + c.z
+    else:
+        alt = c.z
+    target = fw.global_to_local(lat, lon, alt)
+    yaw = None if _nan(c.param4) else float(c.param4)
+    speed = c.param1 if (not _nan(c.param1) and c.param1 > 0) else None
+    return fw.commander.reposition(t_us, target, yaw, speed)
+
+
+def cmd_mission_start(v, c, t_us):
+    fw = v.fw
+    if not fw.mission.items:
+        return rejected("Mission start denied: no mission uploaded")
+    first = 0 if _nan(c.param1) else int(c.param1)
+    if 0 < first < len(fw.mission.items):
+        fw.mission.set_current(first)
+    return fw.commander.request_mode("AUTO.MISSION", t_us)
+
+
+def cmd_change_speed(v, c, t_us):
+    speed = c.param2
+    if _nan(speed) or speed == -1:
+        return OK
+    if speed <= 0:
+        return denied("DO_CHANGE_SPEED: speed must be positive")
+    v.fw.set_cruise_speed(float(speed))
+    return OK
+
+
+def cmd_set_home(v, c, t_us):
+    fw = v.fw
+    if not fw.estimate.global_valid:
+        return rejected("Set home denied: no global position")
+    if c.param1 >= 0.5:
+        fw.commander.set_home_here(t_us)
+        return OK
+    lat, lon = (c.param5, c.param6) if c.get_type() == "COMMAND_LONG" else (c.x * 1e-7, c.y * 1e-7)
+    alt = c.param7 if c.get_type() == "COMMAND_LONG" else c.z
+    h = fw.home
+    h.valid, h.lat_deg, h.lon_deg, h.alt_amsl_m = True, float(lat), float(lon), float(alt)
+    h.pos_ned_m = fw.global_to_local(h.lat_deg, h.lon_deg, h.alt_amsl_m)
+    h.version += 1
+    return OK
+
+
+def cmd_request_message(v, c, t_us, ep, src):
+    msg_id = -1 if _nan(c.param1) else int(c.param1)
+    return v.request_message(msg_id, ep, src, c)
+
+
+def cmd_request_autopilot_capabilities(v, c, t_us, ep, src):
+    return v.request_message(m.MAVLINK_MSG_ID_AUTOPILOT_VERSION, ep, src, c)
+
+
+def cmd_get_home(v, c, t_us, ep, src):
+    return v.request_message(m.MAVLINK_MSG_ID_HOME_POSITION, ep, src, c)
+
+
+def cmd_set_message_interval(v, c, t_us, ep, src):
+    msg_id = -1 if _nan(c.param1) else int(c.param1)
+    interval = -1.0 if _nan(c.param2) else c.param2
+    return v.set_message_interval(ep, msg_id, interval)
+
+
+def cmd_flight_termination(v, c, t_us):
+    if c.param1 >= 0.5:
+        fw = v.fw
+        fw.commander.trigger_failsafe("flight termination commanded", "terminate", t_us)
+    return OK
+
+
+# MAV_CMD -> handler(v, command, t_us) ; the second table gets the endpoint and source too.
+HANDLERS = {
+    m.MAV_CMD_COMPONENT_ARM_DISARM: cmd_arm_disarm,
+    m.MAV_CMD_NAV_TAKEOFF: cmd_takeoff,
+    m.MAV_CMD_NAV_LAND: cmd_land,
+    m.MAV_CMD_NAV_RETURN_TO_LAUNCH: cmd_rtl,
+    m.MAV_CMD_DO_SET_MODE: cmd_set_mode,
+    m.MAV_CMD_DO_REPOSITION: cmd_reposition,
+    m.MAV_CMD_MISSION_START: cmd_mission_start,
+    m.MAV_CMD_DO_CHANGE_SPEED: cmd_change_speed,
+    m.MAV_CMD_DO_SET_HOME: cmd_set_home,
+    m.MAV_CMD_DO_FLIGHTTERMINATION: cmd_flight_termination,
+}
+REPLY_HANDLERS = {
+    m.MAV_CMD_REQUEST_MESSAGE: cmd_request_message,
+    m.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: cmd_request_autopilot_capabilities,
+    m.MAV_CMD_GET_HOME_POSITION: cmd_get_home,
+    m.MAV_CMD_SET_MESSAGE_INTERVAL: cmd_set_message_interval,
+}

@@ -1,0 +1,100 @@
+"""The MAVLink parameter protocol (PX4 flavour: bytewise INT32 encoding, REAL32 floats).
+
+- PARAM_REQUEST_LIST: every parameter as PARAM_VALUE with its index and the count,
+  paced (a few per telemetry tick) so the list never starves other traffic; a second
+  request restarts the list for that link.
+- PARAM_REQUEST_READ by name (index -1) or by index.
+- PARAM_SET: validated by the registry; the echo carries the stored value (identical bits,
+  same type). A refused set (unknown, wrong type, out of range) answers with the unchanged
+  value and a STATUSTEXT saying why, so a client that compares sees the refusal.
+"""
+
+from __future__ import annotations
+
+import struct
+
+from ..params import ParamError, INT32
+from .dialect import mavlink as m
+
+_I = struct.Struct("<i")
+_F = struct.Struct("<f")
+PER_TICK = 8  # PARAM_VALUEs per link per telemetry tick while listing (2000/s at 250 Hz)
+
+
+def encode(value, ptype: str) -> tuple[float, int]:
+    """(float field, MAV_PARAM_TYPE) with PX4's bytewise encoding of INT32."""
+    if ptype == INT32:
+        return _F.unpack(_I.pack(int(value)))[0], m.MAV_PARAM_TYPE_INT32
+    return float(value), m.MAV_PARAM_TYPE_REAL32
+
+
+def decode(raw: float, mav_type: int):
+    """The number a PARAM_SET means: bytewise for the integer types, plain for REAL32."""
+    if mav_type == m.MAV_PARAM_TYPE_REAL32:
+        return raw
+    if mav_type in (m.MAV_PARAM_TYPE_INT32, m.MAV_PARAM_TYPE_UINT32, m.MAV_PARAM_TYPE_INT16,
+                    m.MAV_PARAM_TYPE_UINT16, m.MAV_PARAM_TYPE_INT8, m.MAV_PARAM_TYPE_UINT8):
+        return _I.unpack(_F.pack(raw))[0]
+    raise ParamError(f"parameter type {mav_type} not supported (INT32 and REAL32 only)")
+
+
+def _name(raw) -> str:
+    if isinstance(raw, bytes):
+        raw = raw.decode("ascii", "replace")
+    return raw.split("\x00", 1)[0]
+
+
+class ParamServer:
+    def __init__(self, params, send_event):
+        self.params = params
+        self.send_event = send_event  # (severity, text) -> STATUSTEXT
+        self._listing: dict = {}  # endpoint -> next index
+
+    def value_msg(self, name: str):
+        d = self.params.defs[name]
+        raw, ptype = encode(self.params[name], d.type)
+        return m.MAVLink_param_value_message(name.encode(), raw, ptype, len(self.params), self.params.index(name))
+
+    def handle(self, ep, msg) -> None:
+        t = msg.get_type()
+        if t == "PARAM_REQUEST_LIST":
+            self._listing[ep] = 0
+        elif t == "PARAM_REQUEST_READ":
+            try:
+                name = self.params.name_at(msg.param_index) if msg.param_index >= 0 else _name(msg.param_id)
+                self.params.get(name)
+            except ParamError as e:
+                self.send_event(4, f"param read refused: {e}")
+                return
+            ep.send(self.value_msg(name))
+        elif t == "PARAM_SET":
+            name = _name(msg.param_id)
+            if name not in self.params:
+                self.send_event(4, f"param set refused: unknown parameter {name!r}")
+                return
+            d = self.params.defs[name]
+            try:
+                expected = m.MAV_PARAM_TYPE_INT32 if d.type == INT32 else m.MAV_PARAM_TYPE_REAL32
+                if msg.param_type != expected:
+                    raise ParamError(f"{name}: is {d.type}, set as MAV_PARAM_TYPE {msg.param_type}")
+                self.params.set(name, decode(msg.param_value, msg.param_type))
+            except ParamError as e:
+                self.send_event(4, f"param set refused: {e}")
+            # Echo (new or unchanged value) on every link, as PX4 does.
+            self.broadcast(self.value_msg(name))
+
+    broadcast = None  # set by the VehicleInterface: send to all links
+
+    def tick(self) -> None:
+        """Continue any list transfers in progress."""
+        if not self._listing:
+            return
+        names = self.params.names()
+        for ep, i in list(self._listing.items()):
+            end = min(len(names), i + PER_TICK)
+            for k in range(i, end):
+                ep.send(self.value_msg(names[k]))
+            if end >= len(names):
+                del self._listing[ep]
+            else:
+                self._listing[ep] = end

@@ -1,0 +1,37 @@
+"""Outgoing telemetry, one module per message: `build(v)` translates firmware state into it.
+
+`v` is the VehicleInterface (v.fw = the Firmware, v.time_boot_ms(), v.utc_us()).
+A module may return None when it has nothing to say (e.g. HOME_POSITION before home is set).
+Default rates follow PX4's MAVLink modes: ONBOARD on the API link (14540+i, what
+mavsdk scripts see), NORMAL on the GCS link and extra endpoints. Rates are in
+vehicle time, as PX4's are in its (lockstep) time.
+"""
+
+from __future__ import annotations
+
+import importlib
+import pkgutil
+
+from ..dialect import mavlink
+
+STREAMS = {}
+for _info in pkgutil.iter_modules(__path__):
+    _mod = importlib.import_module(f"{__name__}.{_info.name}")
+    STREAMS[_mod.MSG] = _mod
+
+MSG_IDS = {name: getattr(mavlink, f"MAVLINK_MSG_ID_{name}") for name in STREAMS}
+NAMES_BY_ID = {i: n for n, i in MSG_IDS.items()}
+
+# Hz; from PX4's mavlink_main.cpp (MAVLINK_MODE_ONBOARD / MAVLINK_MODE_NORMAL).
+ONBOARD_RATES = {
+    "HEARTBEAT": 1.0, "SYS_STATUS": 5.0, "EXTENDED_SYS_STATE": 5.0, "ATTITUDE": 100.0,
+    "ATTITUDE_QUATERNION": 50.0, "GLOBAL_POSITION_INT": 50.0, "LOCAL_POSITION_NED": 30.0,
+    "HIGHRES_IMU": 50.0, "ALTITUDE": 10.0, "VFR_HUD": 10.0, "GPS_RAW_INT": 5.0, "SYSTEM_TIME": 1.0,
+    "HOME_POSITION": 0.5, "BATTERY_STATUS": 0.5, "SERVO_OUTPUT_RAW": 10.0, "MISSION_CURRENT": 1.0,
+}
+NORMAL_RATES = {
+    "HEARTBEAT": 1.0, "SYS_STATUS": 1.0, "EXTENDED_SYS_STATE": 1.0, "ATTITUDE": 15.0,
+    "ATTITUDE_QUATERNION": 10.0, "GLOBAL_POSITION_INT": 5.0, "LOCAL_POSITION_NED": 1.0, "ALTITUDE": 1.0,
+    "VFR_HUD": 4.0, "GPS_RAW_INT": 1.0, "SYSTEM_TIME": 1.0, "HOME_POSITION": 0.5, "BATTERY_STATUS": 0.5,
+    "SERVO_OUTPUT_RAW": 1.0, "MISSION_CURRENT": 1.0,
+}

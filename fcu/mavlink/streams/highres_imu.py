@@ -1,0 +1,16 @@
+"""HIGHRES_IMU: the latest sensor sample as the firmware received it."""
+
+from ..dialect import mavlink as m
+
+MSG = "HIGHRES_IMU"
+
+
+def build(v):
+    s = v.fw.sensor
+    if s is None:
+        return None
+    ax, ay, az = s.accel_frd_m_s2
+    gx, gy, gz = s.gyro_frd_rad_s
+    mx, my, mz = s.mag_frd_gauss
+    return m.MAVLink_highres_imu_message(s.time_us, ax, ay, az, gx, gy, gz, mx, my, mz, s.baro_pressure_hpa, 0.0,
+                                         s.baro_alt_m, s.temperature_c, s.fields_updated & 0xFFFF, 0)

@@ -1,0 +1,11 @@
+"""SERVO_OUTPUT_RAW: motor outputs as PWM microseconds (1000 + 1000 u; 900 disarmed), PX4 motor order."""
+
+from ..dialect import mavlink as m
+
+MSG = "SERVO_OUTPUT_RAW"
+
+
+def build(v):
+    o = v.fw.outputs
+    pwm = [int(1000 + 1000 * u) if o.armed else 900 for u in o.controls[:4]] + [0] * 12
+    return m.MAVLink_servo_output_raw_message(v.fw.time_us & 0xFFFFFFFF, 0, *pwm)

@@ -1,0 +1,17 @@
+"""VFR_HUD: ground speed, heading, throttle, altitude, climb rate."""
+
+import math
+
+from ..dialect import mavlink as m
+
+MSG = "VFR_HUD"
+
+
+def build(v):
+    fw = v.fw
+    e = fw.estimate
+    vn, ve, vd = e.vel_ned_m_s
+    speed = math.hypot(vn, ve)
+    alt = fw.ref_alt_amsl_m() - e.pos_ned_m[2]
+    heading = int(round(math.degrees(e.yaw_rad))) % 360
+    return m.MAVLink_vfr_hud_message(speed, speed, heading, int(round(100 * fw.thrust)), alt, -vd)

@@ -1,0 +1,1 @@
+"""Mission storage (here) and the MAVLink mission protocol server (fcu/mavlink/mission.py)."""

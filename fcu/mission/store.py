@@ -1,0 +1,133 @@
+"""The stored mission: MAVLink mission items (MISSION_ITEM_INT semantics) and the progress state.
+
+Items are validated as a whole before they replace the stored mission, so a bad
+upload leaves the old mission untouched.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+# MAV_CMD values we fly.
+NAV_WAYPOINT = 16
+NAV_LOITER_TIME = 19
+NAV_RETURN_TO_LAUNCH = 20
+NAV_LAND = 21
+NAV_TAKEOFF = 22
+DO_CHANGE_SPEED = 178
+SUPPORTED = {NAV_WAYPOINT, NAV_LOITER_TIME, NAV_RETURN_TO_LAUNCH, NAV_LAND, NAV_TAKEOFF, DO_CHANGE_SPEED}
+NAV_COMMANDS = {NAV_WAYPOINT, NAV_LOITER_TIME, NAV_RETURN_TO_LAUNCH, NAV_LAND, NAV_TAKEOFF}
+
+# MAV_FRAME values.
+FRAME_GLOBAL = 0
+FRAME_MISSION = 2
+FRAME_GLOBAL_RELATIVE_ALT = 3
+FRAME_GLOBAL_INT = 5
+FRAME_GLOBAL_RELATIVE_ALT_INT = 6
+FRAME_GLOBAL_TERRAIN_ALT = 10
+FRAME_GLOBAL_TERRAIN_ALT_INT = 11
+GLOBAL_FRAMES = {FRAME_GLOBAL, FRAME_GLOBAL_INT}
+RELATIVE_FRAMES = {FRAME_GLOBAL_RELATIVE_ALT, FRAME_GLOBAL_RELATIVE_ALT_INT, FRAME_GLOBAL_TERRAIN_ALT,
+                   FRAME_GLOBAL_TERRAIN_ALT_INT}
+
+# MISSION_CURRENT.mission_state (MISSION_STATE enum).
+STATE_UNKNOWN, STATE_NO_MISSION, STATE_NOT_STARTED, STATE_ACTIVE, STATE_PAUSED, STATE_COMPLETE = range(6)
+
+
+@dataclass(frozen=True, slots=True)
+class MissionItem:
+    seq: int
+    frame: int
+    command: int
+    param1: float
+    param2: float
+    param3: float
+    param4: float
+    x: int  # latitude degE7 (global frames)
+    y: int  # longitude degE7
+    z: float  # altitude m (AMSL or relative, by frame)
+    autocontinue: int = 1
+
+    @property
+    def lat_deg(self) -> float:
+        return self.x * 1e-7
+
+    @property
+    def lon_deg(self) -> float:
+        return self.y * 1e-7
+
+
+class MissionError(ValueError):
+    """An item we cannot accept; `code` is the MAV_MISSION_RESULT to answer with."""
+
+    def __init__(self, code: int, text: str):
+        super().__init__(text)
+        self.code = code
+
+
+# MAV_MISSION_RESULT values used in validation.
+MISSION_UNSUPPORTED_FRAME = 2
+MISSION_UNSUPPORTED = 3
+MISSION_INVALID_PARAM1 = 6
+MISSION_INVALID_PARAM2 = 7
+MISSION_INVALID_PARAM4 = 9
+MISSION_INVALID_PARAM5_X = 10
+MISSION_INVALID_PARAM6_Y = 11
+MISSION_INVALID_PARAM7 = 12
+
+
+def validate(item: MissionItem) -> None:
+    """Raise MissionError for an item this firmware cannot fly."""
+    if item.command not in SUPPORTED:
+        raise MissionError(MISSION_UNSUPPORTED, f"item {item.seq}: command {item.command} not supported")
+    if item.command in NAV_COMMANDS and item.command != NAV_RETURN_TO_LAUNCH:
+        if item.frame not in GLOBAL_FRAMES | RELATIVE_FRAMES:
+            raise MissionError(MISSION_UNSUPPORTED_FRAME, f"item {item.seq}: frame {item.frame} not supported")
+        if not (-900000000 <= item.x <= 900000000):
+            raise MissionError(MISSION_INVALID_PARAM5_X, f"item {item.seq}: latitude {item.x * 1e-7} out of range")
+        if not (-1800000000 <= item.y <= 1800000000):
+            raise MissionError(MISSION_INVALID_PARAM6_Y, f"item {item.seq}: longitude {item.y * 1e-7} out of range")
+        if not math.isfinite(item.z):
+            raise MissionError(MISSION_INVALID_PARAM7, f"item {item.seq}: altitude is not a number")
+    if item.command in (NAV_WAYPOINT, NAV_LOITER_TIME):
+        if math.isfinite(item.param1) and item.param1 < 0:
+            raise MissionError(MISSION_INVALID_PARAM1, f"item {item.seq}: negative hold time")
+        if item.command == NAV_WAYPOINT and math.isfinite(item.param2) and item.param2 < 0:
+            raise MissionError(MISSION_INVALID_PARAM2, f"item {item.seq}: negative acceptance radius")
+    if item.command == DO_CHANGE_SPEED and not (math.isfinite(item.param2) and item.param2 > 0 or item.param2 == -1):
+        raise MissionError(MISSION_INVALID_PARAM2, f"item {item.seq}: speed {item.param2} invalid")
+
+
+class MissionStore:
+    """The mission the vehicle flies, plus where it is in it."""
+
+    def __init__(self):
+        self.items: tuple[MissionItem, ...] = ()
+        self.current = 0
+        self.state = STATE_NO_MISSION
+        self.version = 0  # bumped on every replacement (mission changed -> restart from 0)
+        self.jumps = 0  # bumped by set_current (the executor goes to `current`)
+        self.reached: list[int] = []  # seqs reached since last drained (MISSION_ITEM_REACHED)
+
+    def replace(self, items) -> None:
+        items = tuple(items)
+        for i, it in enumerate(items):
+            if it.seq != i:
+                raise MissionError(MISSION_UNSUPPORTED, f"item at position {i} has seq {it.seq}")
+            validate(it)
+        self.items = items
+        self.current = 0
+        self.state = STATE_NOT_STARTED if items else STATE_NO_MISSION
+        self.version += 1
+
+    def clear(self) -> None:
+        self.replace(())
+
+    def set_current(self, seq: int) -> None:
+        if not 0 <= seq < len(self.items):
+            raise MissionError(MISSION_UNSUPPORTED, f"seq {seq} outside mission of {len(self.items)} items")
+        self.current = seq
+        if self.state == STATE_COMPLETE:
+            self.state = STATE_NOT_STARTED
+        self.jumps += 1

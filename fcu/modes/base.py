@@ -1,0 +1,104 @@
+"""What every flight mode shares: the interface, requirements, and a smooth straight-line approach.
+
+A mode is a small object: `enter()` when selected, `update()` once per navigator
+tick returning the setpoint for the controllers (a TrajectorySetpoint, or for the
+manual and attitude-offboard modes an attitude/rates setpoint), `exit()` when left.
+PX4 equivalents: one FlightTask / navigator mode each.
+"""
+
+from __future__ import annotations
+
+import math
+
+from ..topics import NAN, TrajectorySetpoint
+
+
+class Mode:
+    name = "?"
+    main = 0  # PX4 custom main mode
+    sub = 0  # PX4 custom sub mode
+    needs_attitude = True
+    needs_local = False
+    needs_global = False
+    needs_home = False
+    needs_manual = False
+    needs_offboard = False
+    can_arm = False  # PX4 allows arming in manual, position and some auto modes
+    auto = False  # base_mode AUTO_ENABLED / GUIDED
+    position_controlled = True  # the position controller runs (else attitude/rate setpoints)
+
+    def __init__(self, fw):
+        self.fw = fw
+
+    @property
+    def custom_mode(self) -> int:
+        return (self.main << 16) | (self.sub << 24)
+
+    def enter(self, t_us: int) -> None:
+        pass
+
+    def exit(self, t_us: int) -> None:
+        pass
+
+    def update(self, t_us: int, dt: float):
+        raise NotImplementedError
+
+    # Shared helpers -------------------------------------------------------
+    def hold_here(self, t_us: int) -> TrajectorySetpoint:
+        """A setpoint that holds the current position and heading."""
+        e = self.fw.estimate
+        return TrajectorySetpoint(t_us, e.pos_ned_m, (0.0, 0.0, 0.0), (NAN, NAN, NAN), e.yaw_rad, NAN)
+
+
+def wrap_pi(a: float) -> float:
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+class Approach:
+    """Moves a setpoint from `start` to `target` along the straight line, like a trajectory generator.
+
+    Speed rises at `accel_m_s2`, cruises at the largest speed whose horizontal and
+    vertical components respect the limits, and falls so that it stops at the
+    target (v = sqrt(2 a d)). The position controller gets position + velocity
+    feed-forward, so it tracks without lag and without overshoot.
+    """
+
+    def __init__(self, start, target, speed_xy_m_s, speed_up_m_s, speed_down_m_s, accel_m_s2):
+        self.start = tuple(start)
+        self.target = tuple(target)
+        d = [t - s for s, t in zip(self.start, self.target)]
+        self.length = math.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)
+        self.dir = tuple(c / self.length for c in d) if self.length > 1e-6 else (0.0, 0.0, 0.0)
+        self.speed_up = speed_up_m_s
+        self.speed_down = speed_down_m_s
+        self.accel = accel_m_s2
+        self.s = 0.0
+        self.v = 0.0
+        self.set_speed_xy(speed_xy_m_s)
+
+    def set_speed_xy(self, speed_xy_m_s: float) -> None:
+        """Change the horizontal cruise speed (DO_CHANGE_SPEED) without restarting."""
+        h = math.hypot(self.dir[0], self.dir[1])
+        vz = self.dir[2]
+        limits = [speed_xy_m_s / h if h > 1e-6 else math.inf]
+        if vz < -1e-6:
+            limits.append(self.speed_up / -vz)
+        elif vz > 1e-6:
+            limits.append(self.speed_down / vz)
+        self.v_max = max(0.1, min(limits))
+
+    @property
+    def done(self) -> bool:
+        return self.s >= self.length
+
+    def update(self, dt: float):
+        remaining = self.length - self.s
+        if remaining <= 0.0:
+            self.v = 0.0
+            return self.target, (0.0, 0.0, 0.0)
+        v_stop = math.sqrt(2.0 * self.accel * remaining)
+        self.v = min(self.v + self.accel * dt, self.v_max, v_stop)
+        self.s = min(self.length, self.s + self.v * dt)
+        pos = tuple(s0 + c * self.s for s0, c in zip(self.start, self.dir))
+        vel = tuple(c * self.v for c in self.dir) if self.s < self.length else (0.0, 0.0, 0.0)
+        return pos, vel

@@ -1,0 +1,319 @@
+"""The fcu process: the firmware core under a thin shell of MAVLink links and a clock.
+
+Lockstep (default): the firmware's clock is HIL_SENSOR.time_usec; each new sample
+runs one scheduler tick, and the tick's `hil_out` task answers with
+HIL_ACTUATOR_CONTROLS before the telemetry and logging tasks run (so the sim
+steps while we do the rest). A repeated sample (the sim re-offers it when an
+answer got lost) is answered again from cache without running the tick twice.
+Real-time (`--realtime`): a monotonic-deadline loop at 250 Hz (sleep, then spin
+the last ~0.3 ms) runs the tick on the latest sample.
+
+If the sim goes silent for `--peer-timeout` wall seconds the fcu fails safe: it
+cuts the motors, tells every client (STATUSTEXT, severity CRITICAL) and exits
+with status 3. SIGTERM / Ctrl-C end it cleanly with a summary.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import select
+import signal
+import struct
+import sys
+import time
+
+from .__main__ import API_BASE_PORT, GCS_PORT, HIL_BASE_PORT
+from .core import Firmware
+from .mavlink.dialect import mavlink
+from .mavlink.endpoint import Endpoint
+from .mavlink.transport import TransportError
+from .mavlink.vehicle import VehicleInterface, SIM_CONTROL_CMD
+from .params import ParamError, ParamRegistry
+from .scheduler import Scheduler
+from .topics import BatterySample, GpsSample, SensorSample
+
+EXIT_PEER_LOST = 3
+HOUSEKEEPING_S = 0.25
+SPIN_S = 0.0003
+_ARMED = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+_CUSTOM = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+
+
+class _Stop(Exception):
+    pass
+
+
+def _raise_stop(*_):
+    raise _Stop()
+
+
+def emit(event: dict) -> None:
+    sys.stdout.write("@fcuemu " + json.dumps(event) + "\n")
+    sys.stdout.flush()
+
+
+class TlogWriter:
+    """pymavlink's .tlog: per frame an 8-byte big-endian unix time in us, then the raw frame.
+
+    The time is vehicle time (plus the fixed --utc-start), so a lockstep run's log
+    does not depend on the wall clock.
+    """
+
+    def __init__(self, path: str, clock):
+        self._f = open(path, "wb", buffering=1 << 16)
+        self._clock = clock
+        self._pack = struct.Struct(">Q").pack
+
+    def __call__(self, frame: bytes) -> None:
+        self._f.write(self._pack(self._clock()))
+        self._f.write(frame)
+
+    def close(self) -> None:
+        self._f.close()
+
+
+class FcuProcess:
+    def __init__(self, args):
+        self.args = args
+        self.sysid = args.sysid if args.sysid is not None else 1 + args.instance
+        self.params = self._load_params(args)
+        self.t_us = 0
+        self.utc_start_us = int(args.utc_start * 1e6)
+        self.log_dir = args.log_dir
+        self.tlog = None
+        if self.log_dir:
+            os.makedirs(self.log_dir, exist_ok=True)
+            self.tlog = TlogWriter(os.path.join(self.log_dir, "fcu.tlog"), lambda: self.utc_start_us + self.t_us)
+        self.fw = Firmware(self.params, use_truth=args.truth)
+        self.sched = Scheduler(250.0)
+        self.fw.add_tasks(self.sched)
+        self.sched.add("hil_out", 250, 60, self._task_hil_out)
+        # Links.
+        hil_url = args.hil or f"udpout:127.0.0.1:{HIL_BASE_PORT + args.instance}"
+        self.hil = Endpoint.open("hil", hil_url, self.sysid, 1, self.tlog)
+        links = []
+        if not args.no_api_link:
+            links.append(Endpoint.open("api", f"udpout:127.0.0.1:{API_BASE_PORT + args.instance}", self.sysid, 1, self.tlog))
+        if not args.no_gcs_link:
+            links.append(Endpoint.open("gcs", f"udpout:127.0.0.1:{GCS_PORT}", self.sysid, 1, self.tlog))
+        for i, url in enumerate(args.mavlink):
+            links.append(Endpoint.open(f"extra{i}", url, self.sysid, 1, self.tlog))
+        self.links = links
+        self.vehicle = VehicleInterface(self.fw, links, sysid=self.sysid, airframe=args.airframe_name,
+                                        forward_to_sim=self._forward_to_sim, clock_utc_us=self._utc_us,
+                                        onboard_links={"api"})
+        self.vehicle.add_tasks(self.sched)
+        self.steplog = None
+        if self.log_dir:
+            from .steplog import StepLog
+
+            self.steplog = StepLog(os.path.join(self.log_dir, "fcu_steps.bin"), self.fw.LOG_COLUMNS,
+                                   {"sysid": self.sysid, "airframe": args.airframe_name})
+            self.sched.add("log", 250, 30, self._task_log)
+        self.last_sensor_t = -1
+        self.last_controls_bytes = None
+        self.last_hil_rx = time.monotonic()
+        self.stats = {"samples": 0, "duplicates": 0, "backwards": 0}
+        self._pending_sim_acks: list = []
+
+    # -- set-up -------------------------------------------------------------
+    @staticmethod
+    def _load_params(args) -> ParamRegistry:
+        params = ParamRegistry()
+        if args.defaults:
+            with open(args.defaults, encoding="utf-8") as f:
+                params.set_defaults(json.load(f))
+        if args.params:
+            for w in params.bind_file(args.params):
+                print(f"fcu: parameter file {args.params}: {w} (ignored)", file=sys.stderr)
+        for item in args.set:
+            name, sep, value = item.partition("=")
+            if not sep:
+                raise ParamError(f"--set expects NAME=VALUE, got {item!r}")
+            params.set(name, float(value) if any(c in value for c in ".eE") else int(value))
+        return params
+
+    def _utc_us(self) -> int:
+        return self.utc_start_us + self.t_us
+
+    # -- HIL ----------------------------------------------------------------
+    def _on_hil(self, msgs) -> None:
+        fw = self.fw
+        for m in msgs:
+            mid = m.get_msgId()
+            if mid == mavlink.MAVLINK_MSG_ID_HIL_SENSOR:
+                t = m.time_usec
+                if t == self.last_sensor_t and self.last_controls_bytes is not None:
+                    self.stats["duplicates"] += 1
+                    self.hil.send_bytes(self.last_controls_bytes)
+                    continue
+                if t < self.last_sensor_t:
+                    self.stats["backwards"] += 1
+                    continue
+                self.last_sensor_t = t
+                self.stats["samples"] += 1
+                fw.on_sensor(SensorSample(t, (m.xacc, m.yacc, m.zacc), (m.xgyro, m.ygyro, m.zgyro),
+                                          (m.xmag, m.ymag, m.zmag), m.abs_pressure, m.pressure_alt,
+                                          m.temperature, m.fields_updated))
+                if not self.args.realtime:
+                    self.t_us = t
+                    self.sched.run(t)
+            elif mid == mavlink.MAVLINK_MSG_ID_HIL_GPS:
+                fw.on_gps(GpsSample(m.time_usec, m.fix_type, m.lat * 1e-7, m.lon * 1e-7, m.alt * 1e-3,
+                                    m.eph * 0.01, m.epv * 0.01, (m.vn * 0.01, m.ve * 0.01, m.vd * 0.01),
+                                    m.satellites_visible))
+            elif mid == mavlink.MAVLINK_MSG_ID_HIL_STATE_QUATERNION:
+                fw.on_truth(m)
+                self.vehicle.on_truth(m)
+            elif mid == mavlink.MAVLINK_MSG_ID_BATTERY_STATUS:
+                v = m.voltages[0] * 1e-3 if m.voltages[0] != 65535 else math.nan
+                fw.on_battery(BatterySample(self.t_us, v, m.current_battery * 0.01))
+            elif mid == mavlink.MAVLINK_MSG_ID_COMMAND_ACK:
+                if m.command == SIM_CONTROL_CMD:
+                    self.vehicle.on_sim_ack(m)
+
+    def _forward_to_sim(self, msg) -> None:
+        self.hil.send(msg)
+
+    def _task_hil_out(self, t_us: int) -> None:
+        out = self.fw.outputs
+        c = out.controls
+        controls = [c[0], c[1], c[2], c[3]] + [0.0] * 12
+        mode = (_ARMED | _CUSTOM) if out.armed else _CUSTOM
+        msg = mavlink.MAVLink_hil_actuator_controls_message(self.last_sensor_t, controls, mode, 1)
+        buf = msg.pack(self.hil.mav)
+        self.last_controls_bytes = buf
+        self.hil.send_bytes(buf)
+        if self.tlog is not None:
+            self.tlog(buf)
+
+    def _task_log(self, t_us: int) -> None:
+        self.steplog.write(self.fw.log_row())
+
+    # -- loops --------------------------------------------------------------
+    def _hil_heartbeat(self) -> None:
+        self.hil.send(mavlink.MAVLink_heartbeat_message(
+            mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_PX4, 0, 0, mavlink.MAV_STATE_ACTIVE, 3))
+
+    def _fail_safe_peer_lost(self, silent_s: float) -> int:
+        text = f"simulator lost: no HIL data for {silent_s:.1f} s; motors off"
+        print(f"fcu: {text}; exiting", file=sys.stderr, flush=True)
+        self.fw.fail_safe_cut(text)
+        self.vehicle.flush_events()
+        self.vehicle.send_heartbeats()
+        return EXIT_PEER_LOST
+
+    def run(self) -> int:
+        signal.signal(signal.SIGTERM, _raise_stop)
+        poller = select.poll()
+        by_fd = {}
+        for ep in [self.hil] + self.links:
+            poller.register(ep.fileno(), select.POLLIN)
+            by_fd[ep.fileno()] = ep
+        self._hil_heartbeat()
+        emit({"event": "ready", "process": "fcu", "sysid": self.sysid, "pid": os.getpid(),
+              "hil": self.hil.transport.description,
+              "links": {ep.name: {"url": ep.transport.description, "port": ep.port} for ep in self.links}})
+        wall0 = time.monotonic()
+        rc = 0
+        try:
+            if self.args.realtime:
+                rc = self._loop_realtime(poller, by_fd)
+            else:
+                rc = self._loop_lockstep(poller, by_fd)
+        except (_Stop, KeyboardInterrupt):
+            rc = 0
+        finally:
+            wall = time.monotonic() - wall0
+            self.close()
+            emit({"event": "summary", "process": "fcu", "rc": rc, "sim_time_s": self.t_us / 1e6,
+                  "wall_time_s": round(wall, 3), "rtf": round(self.t_us / 1e6 / wall, 2) if wall > 0 else 0.0,
+                  "tasks": self.sched.report(), **self.stats})
+        return rc
+
+    def _service(self, events, by_fd) -> None:
+        for fd, _ in events:
+            ep = by_fd.get(fd)
+            if ep is None:
+                continue
+            msgs = ep.poll()
+            if ep is self.hil:
+                if msgs:
+                    self.last_hil_rx = time.monotonic()
+                    self._on_hil(msgs)
+            elif msgs:
+                self.vehicle.handle(ep, msgs)
+
+    def _housekeeping(self) -> int | None:
+        now = time.monotonic()
+        silent = now - self.last_hil_rx
+        if silent > self.args.peer_timeout:
+            return self._fail_safe_peer_lost(silent)
+        self._hil_heartbeat()
+        self.vehicle.wall_tick(now)
+        return None
+
+    def _loop_lockstep(self, poller, by_fd) -> int:
+        next_house = time.monotonic() + HOUSEKEEPING_S
+        while True:
+            timeout_ms = max(0, int((next_house - time.monotonic()) * 1000) + 1)
+            events = poller.poll(timeout_ms)
+            if events:
+                self._service(events, by_fd)
+            if time.monotonic() >= next_house:
+                rc = self._housekeeping()
+                if rc is not None:
+                    return rc
+                next_house = time.monotonic() + HOUSEKEEPING_S
+
+    def _loop_realtime(self, poller, by_fd) -> int:
+        period = self.sched.tick_period_us / 1e6
+        t0 = time.monotonic()
+        next_tick = t0 + period
+        next_house = t0 + HOUSEKEEPING_S
+        k = 0
+        self.missed_ticks = 0
+        while True:
+            now = time.monotonic()
+            wait = next_tick - now - SPIN_S
+            if wait > 0:
+                events = poller.poll(int(wait * 1000))
+                if events:
+                    self._service(events, by_fd)
+                continue
+            while time.monotonic() < next_tick:  # spin the last fraction of a millisecond
+                pass
+            k += 1
+            self.t_us = k * self.sched.tick_period_us
+            self.sched.run(self.t_us)
+            next_tick += period
+            late = time.monotonic() - next_tick
+            if late > 0:  # skip whole periods we can no longer make
+                skipped = int(late / period) + 1
+                self.missed_ticks += skipped
+                next_tick += skipped * period
+            events = poller.poll(0)
+            if events:
+                self._service(events, by_fd)
+            if time.monotonic() >= next_house:
+                rc = self._housekeeping()
+                if rc is not None:
+                    return rc
+                next_house = time.monotonic() + HOUSEKEEPING_S
+
+    def close(self) -> None:
+        if self.steplog is not None:
+            self.steplog.close()
+        if self.tlog is not None:
+            self.tlog.close()
+
+
+def run(args) -> int:
+    try:
+        proc = FcuProcess(args)
+    except (ParamError, TransportError, OSError, ValueError) as e:
+        print(f"fcu: {e}", file=sys.stderr)
+        return 2
+    return proc.run()

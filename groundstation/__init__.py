@@ -1,0 +1,1 @@
+"""groundstation: the `gcs` terminal ground station. Talks to vehicles only through MAVLink."""

@@ -1,0 +1,136 @@
+"""sim process entry: `python -m sim` (or `fcuemu sim`). Argument parsing and wiring only."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
+import sys
+import time
+
+HIL_BASE_PORT = 4560
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--airframe", default="luukkonen", help="stock airframe name or a .toml file")
+    p.add_argument("--instance", default="0", help="N (HIL port 4560+N) or 'auto' (first free N)")
+    p.add_argument("--hil", default=None, help="HIL link: udp:HOST:PORT (bound here; port 0 = kernel picks) "
+                   "or serial:DEVICE:BAUD; default udp:127.0.0.1:4560+instance")
+    p.add_argument("--sysid", type=int, default=None, help="MAVLink system id (default 1 + instance)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--home", default="47.397742,8.545594,488.0", help="LAT,LON,ALT_AMSL_M")
+    p.add_argument("--speed", type=float, default=1.0, help="pace at F x wall clock; 0 = as fast as possible")
+    p.add_argument("--realtime", action="store_true", help="free-running physics (no lockstep)")
+    p.add_argument("--peer-timeout", type=float, default=1.0, help="wall seconds of fcu silence before exiting")
+    p.add_argument("--connect-timeout", type=float, default=30.0, help="wall seconds to wait for the fcu")
+    p.add_argument("--duration", type=float, default=None, help="stop after this many vehicle seconds")
+    p.add_argument("--start-paused", action="store_true", help="wait for a run/step time-control command")
+    p.add_argument("--log-dir", default=None, help="write sim_states.bin (per-step true state) here")
+    p.add_argument("--no-noise", action="store_true", help="noise-free sensors")
+    p.add_argument("--physics-dt-us", type=int, default=4000, help="physics step (a divisor of 4000)")
+    p.add_argument("--wind", default="0,0,0", help="constant wind N,E,D in m/s")
+    p.add_argument("--gust-std", type=float, default=0.0, help="gust standard deviation, m/s")
+    p.add_argument("--gps-fix-delay", type=float, default=0.0, help="seconds before GPS gets a 3D fix")
+    p.add_argument("--truth-rate", type=float, default=50.0, help="HIL_STATE_QUATERNION rate, Hz")
+
+
+def _floats(text: str, n: int, what: str) -> tuple:
+    try:
+        vals = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        vals = ()
+    if len(vals) != n:
+        raise SystemExit(f"sim: --{what} expects {n} comma-separated numbers, got {text!r}")
+    return vals
+
+
+def emit(event: dict) -> None:
+    """A machine-readable status line for the launcher (everything else goes to stderr)."""
+    sys.stdout.write("@fcuemu " + json.dumps(event) + "\n")
+    sys.stdout.flush()
+
+
+def open_link(args):
+    from .link import open_hil_transport, UdpServer
+
+    if args.instance != "auto":
+        inst = int(args.instance)
+        if args.hil:
+            return open_hil_transport(args.hil), inst, None
+        return UdpServer("127.0.0.1", HIL_BASE_PORT + inst), inst, None
+    for inst in range(0, 256):  # bind is the test: whoever binds 4560+N owns instance N
+        try:
+            claim = UdpServer("127.0.0.1", HIL_BASE_PORT + inst)
+        except OSError:
+            continue
+        if args.hil:  # a serial HIL link: keep the UDP port bound as the instance's claim
+            return open_hil_transport(args.hil), inst, claim
+        return claim, inst, None
+    raise OSError("no free instance (ports 4560..4815 all taken)")
+
+
+def _interrupt(*_):
+    raise KeyboardInterrupt()
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m sim", description="fcuemu physics process")
+    add_arguments(p)
+    args = p.parse_args(argv)
+    return run(args)
+
+
+def run(args) -> int:
+    signal.signal(signal.SIGTERM, _interrupt)
+    from .airframe import load_airframe
+    from .link import SimLink, STATE_LOG_COLUMNS
+    from .plant import Plant, PlantConfig
+    from .steplog import StepLog
+
+    lat, lon, alt = _floats(args.home, 3, "home")
+    wind = _floats(args.wind, 3, "wind")
+    if 4000 % args.physics_dt_us:
+        raise SystemExit(f"sim: --physics-dt-us {args.physics_dt_us} does not divide the 4000 us control period")
+    try:
+        airframe = load_airframe(args.airframe)
+    except (OSError, ValueError) as e:
+        print(f"sim: {e}", file=sys.stderr)
+        return 2
+    cfg = PlantConfig(home_lat_deg=lat, home_lon_deg=lon, home_alt_m=alt, seed=args.seed,
+                      noise=not args.no_noise, ground=True, wind_ned_m_s=wind, gust_std_m_s=args.gust_std,
+                      physics_dt_us=args.physics_dt_us, gps_fix_delay_s=args.gps_fix_delay)
+    plant = Plant(airframe, cfg)
+    try:
+        transport, instance, _claim = open_link(args)
+    except OSError as e:
+        print(f"sim: {e}", file=sys.stderr)
+        return 2
+    sysid = args.sysid if args.sysid is not None else 1 + instance
+    log = None
+    if args.log_dir:
+        os.makedirs(args.log_dir, exist_ok=True)
+        log = StepLog(os.path.join(args.log_dir, "sim_states.bin"), STATE_LOG_COLUMNS,
+                      {"airframe": airframe.name, "seed": args.seed, "home": [lat, lon, alt]})
+    link = SimLink(plant, transport, sysid=sysid, speed=args.speed, lockstep=not args.realtime,
+                   peer_timeout_s=args.peer_timeout, connect_timeout_s=args.connect_timeout,
+                   truth_rate_hz=args.truth_rate, duration_s=args.duration, start_paused=args.start_paused,
+                   log=log)
+    emit({"event": "ready", "process": "sim", "instance": instance, "hil": transport.description,
+          "port": transport.port, "sysid": sysid, "airframe": airframe.name, "pid": os.getpid()})
+    wall0 = time.monotonic()
+    try:
+        rc = link.run()
+    except KeyboardInterrupt:
+        rc = 0
+        link.exit_reason = "stopped by signal"
+        if log is not None:
+            log.close()
+    summary = link.summary()
+    summary["wall_time_s"] = round(time.monotonic() - wall0, 3)
+    emit({"event": "summary", "process": "sim", "rc": rc, **summary})
+    return rc
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,441 @@
+"""The sim's end of PX4's simulator interface: HIL MAVLink, lockstep, pacing, time control.
+
+Frame conversion happens here and only here: the plant speaks NED/FRD floats,
+the wire speaks HIL_SENSOR / HIL_GPS / HIL_STATE_QUATERNION (MAVLink units).
+
+Lockstep cycle k (one control period, default 4 ms):
+  1. send [HIL_GPS if due][HIL_STATE_QUATERNION if due][BATTERY_STATUS if due][HIL_SENSOR(t_k)]
+     as one write (GPS first, so the firmware has it before it steps on the IMU sample);
+  2. wait for HIL_ACTUATOR_CONTROLS with time_usec == t_k (a stale or duplicate one is
+     counted and ignored; after `RESEND_S` of silence the same bytes are re-sent);
+  3. apply the controls and step the physics to t_{k+1};
+  4. pace: never send t_{k+1} before wall0 + (t_{k+1} - t0) / speed (speed 0 = as fast as possible).
+Before the first controls the sim waits for the firmware (as PX4's Gazebo plugin does) and
+re-offers sample 0: vehicle time starts with the firmware, so a run is a function of its
+inputs and seed, never of start-up timing. In real-time mode (no lockstep) the physics
+freewheels at speed x wall clock with the latest controls.
+
+Time control (PX4 has none; CI users miss it most): COMMAND_LONG `SIM_CONTROL_CMD`
+(MAV_CMD_USER_1 = 31010) on this link, relayed by the fcu from its clients:
+  param1 = 0 run, 1 pause, 2 step param2 periods then pause; param3 = speed factor
+  (NaN or < 0 keeps it). The COMMAND_ACK comes when the action is done (for a step:
+  once the steps ran and the sim is paused again); its result_param2 is the vehicle
+  time in ms. A paused sim keeps the link alive with heartbeats.
+
+A firmware silent for `peer_timeout_s` (wall clock) ends the sim with exit status 3
+and a message naming it: never a hang.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import select
+import socket
+import sys
+import time
+
+from pymavlink.dialects.v20 import common as mavlink
+
+SIM_CONTROL_CMD = 31010  # MAV_CMD_USER_1
+SIM_RUN, SIM_PAUSE, SIM_STEP = 0, 1, 2
+SIM_COMPID = 51
+RESEND_S = 0.1
+KEEPALIVE_S = 0.25
+EXIT_PEER_LOST = 3
+
+_ARMED_FLAG = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+
+
+class PeerLost(RuntimeError):
+    pass
+
+
+class UdpServer:
+    """Binds HOST:PORT (0 = kernel's choice) and talks to whoever sent last (the fcu)."""
+
+    def __init__(self, host: str, port: int):
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind((host, port))
+        self.port = self.sock.getsockname()[1]
+        self.peer = None
+        self.sock.setblocking(False)
+        self.description = f"udp:{host}:{self.port}"
+
+    def fileno(self) -> int:
+        return self.sock.fileno()
+
+    def recv(self) -> bytes:
+        chunks = []
+        while True:
+            try:
+                data, addr = self.sock.recvfrom(65535)
+            except (BlockingIOError, InterruptedError):
+                break
+            except ConnectionRefusedError:
+                continue
+            if addr != self.peer:
+                self.peer = addr
+                self.sock.connect(addr)  # send() to a connected socket skips the address lookup
+            chunks.append(data)
+        return b"".join(chunks)
+
+    def send(self, data: bytes) -> None:
+        if self.peer is None:
+            return
+        try:
+            self.sock.send(data)
+        except (BlockingIOError, ConnectionRefusedError, InterruptedError):
+            pass
+
+
+class SerialPort:
+    """A serial device (e.g. one end of `fcuemu vserial`) opened with pyserial."""
+
+    def __init__(self, device: str, baud: int):
+        import serial
+
+        try:
+            self.port_obj = serial.Serial(device, baudrate=baud, timeout=0, write_timeout=None)
+        except (serial.SerialException, OSError) as e:
+            raise OSError(f"cannot open serial port {device}: {e}") from None
+        self.fd = self.port_obj.fileno()
+        self.port = None
+        self.description = f"serial:{device}:{baud}"
+
+    def fileno(self) -> int:
+        return self.fd
+
+    def recv(self) -> bytes:
+        chunks = []
+        while True:
+            try:
+                data = os.read(self.fd, 4096)
+            except (BlockingIOError, InterruptedError):
+                break
+            except OSError:
+                break
+            if not data:
+                break
+            chunks.append(data)
+        return b"".join(chunks)
+
+    def send(self, data: bytes) -> None:
+        view = memoryview(data)
+        while view:
+            try:
+                view = view[os.write(self.fd, view):]
+            except BlockingIOError:
+                select.select([], [self.fd], [], 0.05)
+
+
+def open_hil_transport(url: str):
+    """`udp:HOST:PORT` (bind; the default) or `serial:DEVICE[:BAUD]`."""
+    scheme, _, rest = url.partition(":")
+    if scheme == "serial":
+        device, sep, baud = rest.rpartition(":")
+        if not sep or not baud.isdigit():
+            device, baud = rest, "921600"
+        return SerialPort(device, int(baud))
+    if scheme in ("udp", "udpin"):
+        host, _, port = rest.rpartition(":")
+        return UdpServer(host or "127.0.0.1", int(port))
+    raise ValueError(f"bad HIL link URL {url!r}: use udp:HOST:PORT or serial:DEVICE:BAUD")
+
+
+class SimLink:
+    """Runs the plant against the firmware over one HIL transport."""
+
+    def __init__(self, plant, transport, *, sysid: int = 1, speed: float = 1.0, lockstep: bool = True,
+                 control_period_us: int = 4000, peer_timeout_s: float = 1.0, connect_timeout_s: float = 30.0,
+                 truth_rate_hz: float = 50.0, battery_rate_hz: float = 10.0, duration_s: float | None = None,
+                 start_paused: bool = False, log=None, out=None):
+        self.plant = plant
+        self.t = transport
+        self.mav = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=SIM_COMPID)
+        self.mav.robust_parsing = True
+        self.speed = speed
+        self.lockstep = lockstep
+        self.period_us = control_period_us
+        self.peer_timeout_s = peer_timeout_s
+        self.connect_timeout_s = connect_timeout_s
+        self.truth_every = max(1, int(round(1e6 / truth_rate_hz / control_period_us))) if truth_rate_hz > 0 else 0
+        self.battery_every = max(1, int(round(1e6 / battery_rate_hz / control_period_us)))
+        self.end_us = None if duration_s is None else plant.time_us + int(round(duration_s * 1e6))
+        self.paused = start_paused
+        self.steps_left = -1  # -1: run freely; n >= 0: n more periods, then pause
+        self.pending_ack = None  # (command, target_system, target_component) to ack when paused
+        self.log = log
+        self.out = out or sys.stderr
+        self.k = 0
+        self.controls = (0.0, 0.0, 0.0, 0.0)
+        self.armed = False
+        self.last_rx_wall = time.monotonic()
+        self.last_tx_wall = 0.0
+        self.stats = {"cycles": 0, "resends": 0, "stale_controls": 0, "bad_frames": 0}
+        self.wall0 = None
+        self.sim0_us = plant.time_us
+        self.exit_reason = None
+
+    # -- wire format --------------------------------------------------------
+    def _pack_cycle(self) -> bytes:
+        p = self.plant
+        mav = self.mav
+        t_us = p.time_us
+        parts = []
+        g = p.sample_gps()
+        if g is not None:
+            vn, ve, vd = g.vel_ned_m_s
+            vel = math.sqrt(vn * vn + ve * ve)
+            cog = (math.degrees(math.atan2(ve, vn)) % 360.0) if vel > 0.05 else 0.0
+            parts.append(mavlink.MAVLink_hil_gps_message(
+                t_us, g.fix_type, int(round(g.lat_deg * 1e7)), int(round(g.lon_deg * 1e7)),
+                int(round(g.alt_amsl_m * 1000.0)), _u16(g.eph_m * 100.0), _u16(g.epv_m * 100.0),
+                _u16(vel * 100.0), _i16(vn * 100.0), _i16(ve * 100.0), _i16(vd * 100.0),
+                _u16(cog * 100.0), g.satellites, 0, 0).pack(mav))
+        if self.truth_every and self.k % self.truth_every == 0:
+            parts.append(self._truth_msg().pack(mav))
+        if self.k % self.battery_every == 0:
+            b = p.battery_reading()
+            cells = [65535] * 10
+            cells[0] = min(65534, int(round(b.voltage_v * 1000.0)))
+            parts.append(mavlink.MAVLink_battery_status_message(
+                0, mavlink.MAV_BATTERY_FUNCTION_ALL, mavlink.MAV_BATTERY_TYPE_LIPO, 2500, cells,
+                int(round(b.current_a * 100.0)), int(round(b.consumed_mah)), -1,
+                int(round(b.remaining * 100.0))).pack(mav))
+        s = p.sample_sensors()
+        ax, ay, az = s.accel_frd_m_s2
+        gx, gy, gz = s.gyro_frd_rad_s
+        mx, my, mz = s.mag_frd_gauss
+        parts.append(mavlink.MAVLink_hil_sensor_message(
+            t_us, ax, ay, az, gx, gy, gz, mx, my, mz, s.abs_pressure_hpa, 0.0, s.pressure_alt_m,
+            s.temperature_c, s.fields_updated, 0).pack(mav))
+        return b"".join(parts)
+
+    def _truth_msg(self):
+        tr = self.plant.truth()
+        qw, qx, qy, qz = tr.q_wxyz
+        p, q, r = tr.rates_frd_rad_s
+        vn, ve, vd = tr.vel_ned_m_s
+        ax, ay, az = tr.accel_frd_m_s2
+        g0 = 9.80665
+        return mavlink.MAVLink_hil_state_quaternion_message(
+            self.plant.time_us, [qw, qx, qy, qz], p, q, r,
+            int(round(tr.lat_deg * 1e7)), int(round(tr.lon_deg * 1e7)), int(round(tr.alt_amsl_m * 1000.0)),
+            _i16(vn * 100.0), _i16(ve * 100.0), _i16(vd * 100.0), 0, 0,
+            _i16(ax / g0 * 1000.0), _i16(ay / g0 * 1000.0), _i16(az / g0 * 1000.0))
+
+    def _heartbeat(self) -> None:
+        self._send(mavlink.MAVLink_heartbeat_message(
+            mavlink.MAV_TYPE_GENERIC, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, mavlink.MAV_STATE_ACTIVE, 3).pack(self.mav))
+
+    def _send(self, data: bytes) -> None:
+        self.t.send(data)
+        self.last_tx_wall = time.monotonic()
+
+    # -- receive ------------------------------------------------------------
+    def _receive(self, wait_s: float) -> bool:
+        """Wait up to wait_s for input, handle it; True if controls answering the current sample came."""
+        if wait_s > 0:
+            r, _, _ = select.select([self.t], [], [], wait_s)
+            if not r:
+                return False
+        data = self.t.recv()
+        if not data:
+            return False
+        self.last_rx_wall = time.monotonic()
+        got = False
+        try:
+            msgs = self.mav.parse_buffer(data) or []
+        except mavlink.MAVError:
+            self.stats["bad_frames"] += 1
+            return False
+        t_now = self.plant.time_us
+        for m in msgs:
+            mid = m.get_msgId()
+            if mid == mavlink.MAVLINK_MSG_ID_HIL_ACTUATOR_CONTROLS:
+                if m.time_usec == t_now or not self.lockstep:
+                    c = m.controls
+                    self.controls = (c[0], c[1], c[2], c[3])
+                    self.armed = bool(m.mode & _ARMED_FLAG)
+                    got = True
+                else:
+                    self.stats["stale_controls"] += 1
+            elif mid == mavlink.MAVLINK_MSG_ID_COMMAND_LONG:
+                self._command(m)
+            elif mid == mavlink.MAVLINK_MSG_ID_BAD_DATA:
+                self.stats["bad_frames"] += 1
+        return got
+
+    def _command(self, m) -> None:
+        if m.command != SIM_CONTROL_CMD:
+            self._ack(m.command, mavlink.MAV_RESULT_UNSUPPORTED, m.target_system, m.get_srcComponent(),
+                      m.get_srcSystem())
+            return
+        action = int(m.param1) if not math.isnan(m.param1) else -1
+        if not math.isnan(m.param3) and m.param3 >= 0:
+            self.speed = float(m.param3)
+            self._restart_pacing()
+        src = (m.get_srcSystem(), m.get_srcComponent())
+        if action == SIM_RUN:
+            self.paused = False
+            self.steps_left = -1
+            self._restart_pacing()
+            self._ack(m.command, mavlink.MAV_RESULT_ACCEPTED, *src)
+        elif action == SIM_PAUSE:
+            self.paused = True
+            self.steps_left = -1
+            self._send(self._truth_msg().pack(self.mav))
+            self._ack(m.command, mavlink.MAV_RESULT_ACCEPTED, *src)
+        elif action == SIM_STEP:
+            n = int(m.param2) if not math.isnan(m.param2) else 1
+            if n < 0:
+                self._ack(m.command, mavlink.MAV_RESULT_DENIED, *src)
+                return
+            self.paused = False
+            self.steps_left = n
+            self.pending_ack = (m.command,) + src
+            self._restart_pacing()
+            if n == 0:
+                self._finish_steps()
+        elif action == -1:  # only a speed change
+            self._ack(m.command, mavlink.MAV_RESULT_ACCEPTED, *src)
+        else:
+            self._ack(m.command, mavlink.MAV_RESULT_DENIED, *src)
+
+    def _finish_steps(self) -> None:
+        self.paused = True
+        self.steps_left = -1
+        self._send(self._truth_msg().pack(self.mav))
+        if self.pending_ack:
+            cmd, sysid, compid = self.pending_ack
+            self.pending_ack = None
+            self._ack(cmd, mavlink.MAV_RESULT_ACCEPTED, sysid, compid)
+
+    def _ack(self, command, result, target_system, target_component, *_):
+        t_ms = self.plant.time_us // 1000
+        self._send(mavlink.MAVLink_command_ack_message(
+            command, result, 0, min(t_ms, 2**31 - 1), target_system, target_component).pack(self.mav))
+
+    def _restart_pacing(self) -> None:
+        self.wall0 = time.monotonic()
+        self.sim0_us = self.plant.time_us
+
+    def _check_peer(self, what: str) -> None:
+        silent = time.monotonic() - self.last_rx_wall
+        if silent > self.peer_timeout_s:
+            raise PeerLost(f"firmware (fcu) silent for {silent:.1f} s ({what}, vehicle time "
+                           f"{self.plant.time_us / 1e6:.3f} s)")
+
+    # -- main loop ----------------------------------------------------------
+    def wait_for_firmware(self) -> None:
+        """Block until the fcu speaks on the link (it sends HEARTBEAT first, as PX4 does)."""
+        deadline = time.monotonic() + self.connect_timeout_s
+        while True:
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                raise PeerLost(f"no firmware connected on {self.t.description} within {self.connect_timeout_s:.0f} s")
+            r, _, _ = select.select([self.t], [], [], min(remaining, 0.5))
+            if r and self.t.recv():
+                self.last_rx_wall = time.monotonic()
+                return
+
+    def run(self) -> int:
+        """Run until the duration ends, the firmware goes silent, or a signal stops us."""
+        try:
+            self.wait_for_firmware()
+            self._loop()
+        except PeerLost as e:
+            self.exit_reason = str(e)
+            print(f"sim: {e}; exiting", file=self.out, flush=True)
+            return EXIT_PEER_LOST
+        finally:
+            if self.log is not None:
+                self.log.close()
+        self.exit_reason = "duration reached"
+        return 0
+
+    def _loop(self) -> None:
+        plant = self.plant
+        period = self.period_us
+        lockstep = self.lockstep
+        log = self.log
+        self._restart_pacing()
+        cycle_bytes = None
+        first = True
+        while True:
+            if self.end_us is not None and plant.time_us >= self.end_us:
+                return
+            # Paused: keep the link alive and serve commands.
+            while self.paused:
+                if time.monotonic() - self.last_tx_wall >= KEEPALIVE_S:
+                    self._heartbeat()
+                self._receive(KEEPALIVE_S)
+                self._check_peer("paused")
+            # Pace against the wall clock.
+            if self.speed > 0:
+                target = self.wall0 + (plant.time_us - self.sim0_us) / 1e6 / self.speed
+                delay = target - time.monotonic()
+                if delay > 0:
+                    # Serve commands while waiting, so pause/step answer promptly at slow speeds.
+                    self._receive(delay)
+                    if self.paused:
+                        continue
+            if cycle_bytes is None:
+                cycle_bytes = self._pack_cycle()
+            self._send(cycle_bytes)
+            # Lockstep: wait for the controls answering this sample.
+            if lockstep:
+                sent = time.monotonic()
+                if first:
+                    sent_first = sent
+                while not self._receive(KEEPALIVE_S if first else RESEND_S):
+                    now = time.monotonic()
+                    if first:
+                        if now - sent_first > self.connect_timeout_s:
+                            raise PeerLost("firmware connected but never answered a sensor sample "
+                                           f"within {self.connect_timeout_s:.0f} s")
+                    else:
+                        self._check_peer("waiting for HIL_ACTUATOR_CONTROLS")
+                    if now - sent >= RESEND_S:
+                        self._send(cycle_bytes)
+                        self.stats["resends"] += 1
+                        sent = now
+            else:
+                # Real time: freewheel with the latest controls; the firmware must keep talking
+                # once it has started.
+                if self._receive(0):
+                    first = False
+                if not first:
+                    self._check_peer("real-time mode")
+            first = False if lockstep else first
+            cycle_bytes = None
+            if self.armed:
+                plant.set_actuators(self.controls, True)
+            else:
+                plant.set_actuators((0.0, 0.0, 0.0, 0.0), False)
+            plant.step(period)
+            self.k += 1
+            self.stats["cycles"] += 1
+            if log is not None:
+                log.write((plant.time_us, *plant.x, 1.0 if plant.on_ground else 0.0,
+                           *self.controls, 1.0 if self.armed else 0.0))
+            if self.steps_left > 0:
+                self.steps_left -= 1
+                if self.steps_left == 0:
+                    self._finish_steps()
+
+    def summary(self) -> dict:
+        return {"sim_time_s": (self.plant.time_us) / 1e6, **self.stats, "exit": self.exit_reason}
+
+
+STATE_LOG_COLUMNS = (["t_us", "x", "y", "z", "vx", "vy", "vz", "qw", "qx", "qy", "qz", "p", "q", "r",
+                      "w1", "w2", "w3", "w4", "on_ground", "u1", "u2", "u3", "u4", "armed"])
+
+
+def _u16(v: float) -> int:
+    return 0 if v < 0 else (65534 if v > 65534 else int(round(v)))
+
+
+def _i16(v: float) -> int:
+    return -32767 if v < -32767 else (32767 if v > 32767 else int(round(v)))

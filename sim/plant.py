@@ -1,0 +1,267 @@
+"""The plant: one vehicle's physics, sensors, battery and disturbances, stepped in fixed time.
+
+    plant = Plant(load_airframe("luukkonen"), PlantConfig(seed=0))
+    plant.set_actuators(controls, armed)      # every control period
+    plant.step(4000)                          # advance 4 ms (a multiple of physics_dt_us)
+    s = plant.sample_sensors(); g = plant.sample_gps()
+
+Each physics step: gusts advance (wind held over the step), fixed-step RK4 (sim.integrator),
+quaternion renormalised, ground contact projected (sim.environment), battery drained.
+Time is an integer count of microseconds. Nothing here reads a clock or does I/O.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+from .airframe import Airframe
+from .battery import Battery, BatteryReading
+from .dynamics import (G0, N_STATE, P, PZ, Q, QW, QX, QY, QZ, R, VX, VY, VZ, W1, W2, W3, W4, Model,
+                       rest_state, specific_force_frd, world_to_body)
+from .environment import ZURICH_MAG_NED_GAUSS, Wind, ground_contact
+from .geodesy import LocalFrame
+from .integrator import make_rk4
+from .motors import clamp_speed_commands, commands_from_controls
+from .rng import NormalStream
+from .sensors.baro import Baro
+from .sensors.gps import Gps
+from .sensors.imu import Imu
+from .sensors.mag import Mag
+from .sensors.readings import ACCEL_BITS, BARO_BITS, GYRO_BITS, MAG_BITS, GpsReading, SensorReading
+
+__all__ = ["Plant", "PlantConfig", "Truth", "BatteryReading", "SensorReading", "GpsReading", "FAULTS"]
+
+FAULTS = ("motor1_efficiency", "motor2_efficiency", "motor3_efficiency", "motor4_efficiency",
+          "gps_lost", "mag_lost", "baro_lost")
+
+
+@dataclass(frozen=True)
+class PlantConfig:
+    """Run configuration (the airframe holds the vehicle). Home altitude is AMSL (m)."""
+    home_lat_deg: float = 47.397742
+    home_lon_deg: float = 8.545594
+    home_alt_m: float = 488.0
+    seed: int = 0
+    noise: bool = True
+    ground: bool = True
+    wind_ned_m_s: tuple = (0.0, 0.0, 0.0)
+    gust_std_m_s: float = 0.0
+    physics_dt_us: int = 4000
+    gps_fix_delay_s: float = 0.0
+    initial_pos_ned_m: tuple = (0.0, 0.0, 0.0)
+    initial_yaw_rad: float = 0.0
+    # Additions beyond the brief:
+    gravity_m_s2: float = G0
+    mag_field_ned_gauss: tuple = ZURICH_MAG_NED_GAUSS
+    gust_tau_s: float = 2.0          # assumed: gust correlation time (Dryden L/V ~ 20 m / 10 m/s)
+    initial_soc: float = 1.0         # battery state of charge at t = 0
+
+    def __post_init__(self):
+        if not (isinstance(self.physics_dt_us, int) and self.physics_dt_us > 0):
+            raise ValueError(f"physics_dt_us must be a positive integer, got {self.physics_dt_us!r}")
+        if not (self.gust_tau_s > 0 and self.gravity_m_s2 > 0 and self.gps_fix_delay_s >= 0):
+            raise ValueError("gust_tau_s and gravity_m_s2 must be positive, gps_fix_delay_s >= 0")
+
+
+class Truth(NamedTuple):
+    q_wxyz: tuple[float, float, float, float]
+    rates_frd_rad_s: tuple[float, float, float]
+    pos_ned_m: tuple[float, float, float]
+    vel_ned_m_s: tuple[float, float, float]
+    lat_deg: float
+    lon_deg: float
+    alt_amsl_m: float
+    accel_frd_m_s2: tuple[float, float, float]  # true specific force
+    time_us: int = 0
+    on_ground: bool = False
+
+
+def _whole_us(dt_us) -> int:
+    i = int(dt_us)
+    if i != dt_us:
+        raise ValueError(f"time steps are whole microseconds, got {dt_us!r}")
+    return i
+
+
+class Plant:
+    def __init__(self, airframe: Airframe, config: PlantConfig = PlantConfig()):
+        self.airframe = af = airframe
+        self.config = cfg = config
+        self.frame = LocalFrame(cfg.home_lat_deg, cfg.home_lon_deg, cfg.home_alt_m)
+        self._pdt_us = cfg.physics_dt_us
+        self._h = cfg.physics_dt_us * 1e-6
+        self._g = cfg.gravity_m_s2
+        self._ground = cfg.ground and af.effects.ground
+        self._efficiency = [1.0, 1.0, 1.0, 1.0]
+        self._build_model()
+        self._wind = Wind(cfg.wind_ned_m_s, cfg.gust_std_m_s, cfg.gust_tau_s, NormalStream(cfg.seed, "wind"))
+        self._imu = Imu(af.sensors.accel, af.sensors.gyro, cfg.seed, cfg.noise)
+        self._mag = Mag(af.sensors.mag, cfg.mag_field_ned_gauss, cfg.seed, cfg.noise)
+        self._baro = Baro(af.sensors.baro, cfg.seed, cfg.noise)
+        self._gps = Gps(af.sensors.gps, self.frame, cfg.seed, cfg.noise, cfg.gps_fix_delay_s)
+        self._battery = Battery(af.battery, cfg.initial_soc)
+        self._lost = {"gps_lost": False, "mag_lost": False, "baro_lost": False}
+        self._w_cmd = (0.0, 0.0, 0.0, 0.0)
+        self.time_us = 0
+        self._x = rest_state(cfg.initial_pos_ned_m, cfg.initial_yaw_rad)
+        self._on_ground = False
+        self._contact()
+        self._mag_value = (0.0, 0.0, 0.0)
+        self._baro_value = (0.0, 0.0, 0.0)
+
+    # -- configuration -----------------------------------------------------
+    def _build_model(self) -> None:
+        self.model = Model(self.airframe, self._g, tuple(self._efficiency))
+        self._rk4 = make_rk4(self.model)
+        self._kq = self.model.kq
+
+    def _contact(self) -> None:
+        if self._ground:
+            self._x, self._on_ground = ground_contact(self._x)
+        else:
+            self._on_ground = False
+
+    def set_state(self, x) -> None:
+        """Replace the state (17 floats, sim.dynamics order); quaternion renormalised, ground applied."""
+        x = [float(v) for v in x]
+        if len(x) != N_STATE or not all(math.isfinite(v) for v in x):
+            raise ValueError(f"state must be {N_STATE} finite floats")
+        n = math.sqrt(sum(v * v for v in x[QW:QZ + 1]))
+        if n == 0.0:
+            raise ValueError("state quaternion is zero")
+        x[QW:QZ + 1] = [v / n for v in x[QW:QZ + 1]]
+        x[W1:] = [min(max(v, 0.0), self.model.omega_max_rad_s) for v in x[W1:]]
+        self._x = x
+        self._contact()
+
+    def set_wind(self, wind_ned_m_s, gust_std_m_s: float = 0.0) -> None:
+        self._wind.set(wind_ned_m_s, gust_std_m_s)
+
+    def set_fault(self, name: str, value) -> None:
+        """motor<i>_efficiency: thrust and torque of PX4 motor i scaled by value in [0, 1];
+        gps_lost / mag_lost / baro_lost: the sensor stops producing samples while true."""
+        if name in self._lost:
+            self._lost[name] = bool(value)
+            return
+        if name.startswith("motor") and name.endswith("_efficiency") and name[5:-11].isdigit():
+            i = int(name[5:-11])
+            v = float(value)
+            if 1 <= i <= 4 and 0.0 <= v <= 1.0:
+                self._efficiency[i - 1] = v
+                self._build_model()
+                return
+            raise ValueError(f"fault {name}: motor 1..4 and efficiency in [0, 1] (got {value!r})")
+        raise ValueError(f"unknown fault {name!r}; known: {', '.join(FAULTS)}")
+
+    @property
+    def faults(self) -> dict:
+        out = {f"motor{i + 1}_efficiency": e for i, e in enumerate(self._efficiency)}
+        out.update(self._lost)
+        return out
+
+    # -- inputs -------------------------------------------------------------
+    def set_actuators(self, controls, armed: bool) -> None:
+        """Normalised motor outputs u in [0, 1] (PX4 motor order) and the armed flag."""
+        m = self.model
+        self._w_cmd = commands_from_controls(controls, armed, m.omega_min_rad_s, m.omega_max_rad_s)
+
+    def set_rotor_speed_command(self, w_rad_s) -> None:
+        """Direct rotor speed commands (rad/s, clamped to [0, omega_max]); the motor lag still applies."""
+        self._w_cmd = clamp_speed_commands(w_rad_s, self.model.omega_max_rad_s)
+
+    @property
+    def w_cmd(self) -> tuple:
+        return self._w_cmd
+
+    # -- time ---------------------------------------------------------------
+    def step(self, dt_us: int) -> None:
+        """Advance by dt_us, a positive multiple of physics_dt_us."""
+        dt_us = _whole_us(dt_us)
+        n, rem = divmod(dt_us, self._pdt_us)
+        if rem or n <= 0:
+            raise ValueError(f"step({dt_us}): must be a positive multiple of physics_dt_us = {self._pdt_us}")
+        h = self._h
+        for _ in range(n):
+            self._physics_step(h)
+        self.time_us += dt_us
+
+    def advance(self, dt_us: int) -> None:
+        """Advance by any positive dt_us: whole physics steps, then one shorter step for the rest."""
+        dt_us = _whole_us(dt_us)
+        if dt_us <= 0:
+            if dt_us == 0:
+                return
+            raise ValueError(f"advance({dt_us}): time cannot go backwards")
+        n, rem = divmod(dt_us, self._pdt_us)
+        if n:
+            self.step(n * self._pdt_us)
+        if rem:
+            self._physics_step(rem * 1e-6)
+            self.time_us += rem
+
+    def _physics_step(self, h: float) -> None:
+        wind = self._wind.step(h)
+        x = self._rk4(self._x, self._w_cmd, h, wind)
+        if self._ground and x[PZ] >= 0.0:
+            x, self._on_ground = ground_contact(x)
+        else:
+            self._on_ground = False
+        self._x = x
+        k1, k2, k3, k4 = self._kq
+        w1, w2, w3, w4 = x[W1], x[W2], x[W3], x[W4]
+        self._battery.step(k1 * w1 * w1 * w1 + k2 * w2 * w2 * w2 + k3 * w3 * w3 * w3 + k4 * w4 * w4 * w4, h)
+
+    # -- outputs ------------------------------------------------------------
+    @property
+    def x(self) -> list:
+        """A copy of the state (17 floats, index constants in sim.dynamics)."""
+        return list(self._x)
+
+    @property
+    def on_ground(self) -> bool:
+        return self._on_ground
+
+    @property
+    def wind_ned_m_s(self) -> tuple:
+        """The wind held over the last physics step (constant + gust)."""
+        return self._wind.current
+
+    def _specific_force(self) -> tuple[float, float, float]:
+        x = self._x
+        if self._on_ground:  # at rest on the ground: the contact force cancels gravity
+            return world_to_body(x[QW], x[QX], x[QY], x[QZ], 0.0, 0.0, -self._g)
+        return specific_force_frd(x, self.model, self._wind.current)
+
+    def sample_sensors(self) -> SensorReading:
+        """IMU every call; magnetometer and barometer when their sample is due (else held values)."""
+        t = self.time_us
+        x = self._x
+        accel, gyro = self._imu.sample(t, self._specific_force(), (x[P], x[Q], x[R]))
+        bits = ACCEL_BITS | GYRO_BITS
+        if self._mag.schedule.due(t) and not self._lost["mag_lost"]:
+            self._mag_value = self._mag.sample(t, x[QW], x[QX], x[QY], x[QZ])
+            bits |= MAG_BITS
+        if self._baro.schedule.due(t) and not self._lost["baro_lost"]:
+            self._baro_value = self._baro.sample(t, self.config.home_alt_m - x[PZ])
+            bits |= BARO_BITS
+        p_hpa, alt, temp = self._baro_value
+        return SensorReading(t, accel, gyro, self._mag_value, p_hpa, alt, temp, bits)
+
+    def sample_gps(self) -> GpsReading | None:
+        """A GPS fix when one is due at this time (default 10 Hz), else None; None while gps_lost."""
+        if not self._gps.schedule.due(self.time_us) or self._lost["gps_lost"]:
+            return None
+        x = self._x
+        return self._gps.sample(self.time_us, x[0:3], x[VX:VZ + 1])
+
+    def truth(self) -> Truth:
+        x = self._x
+        lat, lon, alt = self.frame.ned_to_geodetic(x[0], x[1], x[2])
+        return Truth((x[QW], x[QX], x[QY], x[QZ]), (x[P], x[Q], x[R]), (x[0], x[1], x[2]),
+                     (x[VX], x[VY], x[VZ]), lat, lon, alt, self._specific_force(), self.time_us,
+                     self._on_ground)
+
+    def battery_reading(self) -> BatteryReading:
+        return self._battery.reading()

@@ -1,0 +1,43 @@
+"""Deterministic random streams: one independent stream per consumer, derived from the run seed.
+
+Each stream is numpy's PCG64 seeded with SeedSequence(seed, spawn_key=(key,)), so streams do not
+depend on each other or on the order in which consumers draw; the same seed gives bit-identical
+draws on every platform (for a given numpy). Normals are drawn a batch at a time and handed out
+as Python floats (one numpy call per `batch` values).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+STREAMS = {"accel": 1, "gyro": 2, "mag": 3, "baro": 4, "gps": 5, "wind": 6}
+
+
+class NormalStream:
+    """Standard normal deviates, batched."""
+
+    __slots__ = ("_gen", "_buf", "_i", "_batch")
+
+    def __init__(self, seed: int, name: str, batch: int = 4096):
+        key = STREAMS[name]
+        ss = np.random.SeedSequence(int(seed) % (1 << 128), spawn_key=(key,))
+        self._gen = np.random.Generator(np.random.PCG64(ss))
+        self._batch = batch
+        self._buf: list[float] = []
+        self._i = 0
+
+    def normal(self) -> float:
+        i = self._i
+        if i >= len(self._buf):
+            self._buf = self._gen.standard_normal(self._batch).tolist()
+            i = 0
+        self._i = i + 1
+        return self._buf[i]
+
+    def take(self, n: int) -> list[float]:
+        i = self._i
+        if i + n > len(self._buf):
+            self._buf = self._buf[i:] + self._gen.standard_normal(self._batch).tolist()
+            i = 0
+        self._i = i + n
+        return self._buf[i:i + n]

@@ -1,0 +1,1 @@
+"""Programs that orchestrate the fcu and sim processes (the `fcuemu` umbrella command)."""

@@ -1,0 +1,48 @@
+"""`python -m tools.child PROGRAM ARGS...`: run a process entry so that it dies with its launcher.
+
+The launcher passes FCUEMU_PARENT_PID; we arm PR_SET_PDEATHSIG (Linux) before the
+program starts, and exit at once if the launcher is already gone. PROGRAM is
+`sim`, `fcu` or `vserial`.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import sys
+
+
+def die_with_parent() -> None:
+    expected = os.environ.get("FCUEMU_PARENT_PID")
+    if not expected:
+        return
+    try:
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+    if str(os.getppid()) != expected:  # the launcher died before the signal was armed
+        os._exit(1)
+
+
+def main() -> int:
+    die_with_parent()
+    if len(sys.argv) < 2:
+        print("usage: python -m tools.child sim|fcu|vserial ARGS...", file=sys.stderr)
+        return 2
+    program, argv = sys.argv[1], sys.argv[2:]
+    if program == "sim":
+        from sim.__main__ import main as entry
+    elif program == "fcu":
+        from fcu.__main__ import main as entry
+    elif program == "vserial":
+        from tools.vserial import main as entry
+    else:
+        print(f"tools.child: unknown program {program!r}", file=sys.stderr)
+        return 2
+    return int(entry(argv) or 0)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

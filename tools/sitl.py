@@ -1,0 +1,140 @@
+"""`fcuemu sitl`: a simulated vehicle (sim + fcu processes) ready for mavsdk and gcs.
+
+Prints where to connect, then runs until Ctrl-C / SIGTERM, `--duration` vehicle
+seconds, or a child process dies (exit status 3, naming it). With `--scenario`
+it flies a built-in (or TOML) scenario with no client and exits with the
+scenario's verdict. At the end it prints a summary: vehicle time, wall time,
+real-time factor, and the fcu's per-task execution profile with overruns.
+"""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+import time
+
+from .launcher import LaunchError, ProcessGroup
+from .vehicle_spec import DEFAULT_HOME, VehicleSpec, start_vehicle
+
+EXIT_CHILD_DIED = 3
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--instance", default="0", help="N (ports + N, sysid 1 + N) or 'auto'")
+    p.add_argument("--airframe", default="luukkonen", help="seed000, seed001, luukkonen, seed003, or a .toml file")
+    p.add_argument("--speed", type=float, default=1.0, help="F x real time; 0 = as fast as possible")
+    p.add_argument("--link", choices=("udp", "serial"), default="udp", help="fcu <-> sim link")
+    p.add_argument("--baud", type=int, default=921600, help="serial link baud rate")
+    p.add_argument("--home", default=",".join(str(v) for v in DEFAULT_HOME), help="LAT,LON,ALT_AMSL_M")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--log-dir", default=None, help="write fcu.tlog, fcu_steps.bin, sim_states.bin here")
+    p.add_argument("--duration", type=float, default=None, help="vehicle seconds, then stop with a summary")
+    p.add_argument("--scenario", default=None, help="fly a built-in scenario (hover, step-z, ...) or a TOML file")
+    p.add_argument("--params", default=None, metavar="FILE", help="persistent parameter file")
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="set a parameter at start")
+    p.add_argument("--mavlink", action="append", default=[], metavar="URL", help="extra fcu MAVLink endpoint")
+    p.add_argument("--realtime", action="store_true", help="free-running physics and a real-time fcu loop")
+    p.add_argument("--no-noise", action="store_true", help="noise-free sensors")
+    p.add_argument("--wind", default="0,0,0", help="constant wind N,E,D m/s")
+    p.add_argument("--gust-std", type=float, default=0.0, help="gust standard deviation m/s")
+    p.add_argument("--slow-start", action="store_true", help="model a realistic PX4-like start (GPS, EKF)")
+    p.add_argument("--peer-timeout", type=float, default=1.0, help="wall seconds before a silent peer is lost")
+    p.add_argument("--truth", action="store_true", help="DEBUG: fly on ground truth instead of the estimator")
+
+
+def _parse_set(items) -> dict:
+    out = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep:
+            raise SystemExit(f"fcuemu sitl: --set expects NAME=VALUE, got {item!r}")
+        out[name] = value
+    return out
+
+
+def spec_from_args(args) -> VehicleSpec:
+    try:
+        home = tuple(float(v) for v in args.home.split(","))
+        wind = tuple(float(v) for v in args.wind.split(","))
+        assert len(home) == 3 and len(wind) == 3
+    except (ValueError, AssertionError):
+        raise SystemExit("fcuemu sitl: --home and --wind take three comma-separated numbers") from None
+    params = _parse_set(args.set)
+    if args.slow_start:
+        params.setdefault("COM_FAST_START", "0")
+    return VehicleSpec(airframe=args.airframe, instance=args.instance, seed=args.seed, speed=args.speed,
+                        link=args.link, baud=args.baud, home=home, log_dir=args.log_dir, duration_s=args.duration,
+                        params_file=args.params, param_set=params, mavlink=list(args.mavlink),
+                        realtime=args.realtime, noise=not args.no_noise, wind_ned_m_s=wind,
+                        gust_std_m_s=args.gust_std, truth=args.truth, peer_timeout_s=args.peer_timeout,
+                        gps_fix_delay_s=8.0 if args.slow_start else 0.0)
+
+
+def print_connect_info(v) -> None:
+    i = v.instance
+    print(f"fcuemu: vehicle sysid {v.sysid} ({v.spec.airframe}) ready, instance {i}, "
+          f"{'lockstep' if not v.spec.realtime else 'real time'} at speed {v.spec.speed:g}", flush=True)
+    print(f"  mavsdk:  udpin://0.0.0.0:{14540 + i}   (the vehicle sends to 127.0.0.1:{14540 + i})")
+    print("  gcs:     gcs status               (listens on udpin:0.0.0.0:14550)")
+    for name, link in v.fcu_ready["links"].items():
+        if name.startswith("extra"):
+            print(f"  extra:   {link['url']}")
+    print(f"  sim:     {v.sim_ready['hil']}", flush=True)
+
+
+def print_summary(group: ProcessGroup, wall_s: float) -> None:
+    fcu = group.children.get("fcu")
+    s = fcu.summary if fcu else None
+    if not s:
+        print(f"fcuemu: wall time {wall_s:.2f} s (no fcu summary)")
+        return
+    sim_s = s.get("sim_time_s", 0.0)
+    print(f"fcuemu: vehicle time {sim_s:.2f} s, wall time {s.get('wall_time_s', wall_s):.2f} s, "
+          f"real-time factor {s.get('rtf', 0):.1f}x")
+    tasks = s.get("tasks") or {}
+    if tasks:
+        print(f"  {'task':<12}{'rate':>6}{'mean us':>9}{'p99 us':>8}{'max us':>9}{'budget':>8}{'overruns':>10}")
+        for name, t in tasks.items():
+            print(f"  {name:<12}{t['rate_hz']:>6g}{t['mean_us']:>9.1f}{t['p99_us']:>8.1f}{t['max_us']:>9.1f}"
+                  f"{t['budget_us']:>8}{t['overruns']:>10}")
+
+
+def run(args) -> int:
+    spec = spec_from_args(args)
+    stopping = []
+    signal.signal(signal.SIGTERM, lambda *_: stopping.append("SIGTERM"))
+    wall0 = time.monotonic()
+    group = ProcessGroup()
+    rc = 0
+    try:
+        try:
+            v = start_vehicle(spec, group)
+        except LaunchError as e:
+            print(f"fcuemu sitl: {e}", file=sys.stderr)
+            return EXIT_CHILD_DIED
+        print_connect_info(v)
+        if args.scenario:
+            from .scenario.sitl import fly_scenario
+
+            return fly_scenario(v, args.scenario)
+        while not stopping:
+            name = group.wait_any_exit(0.2)
+            if name is None:
+                continue
+            child = group.children[name]
+            status = child.proc.returncode
+            if name == "sim" and status == 0 and spec.duration_s is not None:
+                break  # the duration ran out
+            print(f"fcuemu sitl: {name} exited unexpectedly (status {status})", file=sys.stderr)
+            rc = EXIT_CHILD_DIED
+            break
+    except KeyboardInterrupt:
+        pass
+    finally:
+        group.stop()
+        for child in group.children.values():
+            child.proc.wait()
+        time.sleep(0.05)  # let the reader threads take the summary lines
+        print_summary(group, time.monotonic() - wall0)
+    return rc

@@ -1,0 +1,148 @@
+"""One description of a simulated vehicle, turned into the sim / fcu / vserial command lines.
+
+`fcuemu sitl`, the time-control API (tools.vehicle), pil, campaign and bench all start
+vehicles through `start_vehicle`, so every vehicle is wired the same way.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import tempfile
+from dataclasses import dataclass, field
+
+from .launcher import LaunchError, ProcessGroup
+
+DEFAULT_HOME = (47.397742, 8.545594, 488.0)
+
+
+@dataclass
+class VehicleSpec:
+    airframe: str = "luukkonen"
+    instance: str = "0"  # "N" or "auto"
+    seed: int = 0
+    speed: float = 1.0
+    link: str = "udp"  # udp | serial
+    baud: int = 921600
+    home: tuple = DEFAULT_HOME
+    log_dir: str | None = None
+    duration_s: float | None = None
+    params_file: str | None = None
+    param_set: dict = field(default_factory=dict)
+    mavlink: list = field(default_factory=list)  # extra fcu endpoints
+    realtime: bool = False
+    noise: bool = True
+    wind_ned_m_s: tuple = (0.0, 0.0, 0.0)
+    gust_std_m_s: float = 0.0
+    truth: bool = False
+    start_paused: bool = False
+    peer_timeout_s: float = 1.0
+    api_link: bool = True
+    gcs_link: bool = True
+    gps_fix_delay_s: float = 0.0
+    physics_dt_us: int = 4000
+
+
+def fcu_defaults_file(spec: VehicleSpec, directory: str) -> str:
+    """Write the firmware's airframe defaults (model + gains) derived from the plant's airframe file."""
+    from .airframes import fcu_defaults
+
+    path = os.path.join(directory, "airframe_defaults.json")
+    with open(path, "w", encoding="utf-8") as f:
+        json.dump(fcu_defaults(spec.airframe), f, indent=1, sort_keys=True)
+    return path
+
+
+def _py(program: str) -> list[str]:
+    return [sys.executable, "-m", "tools.child", program]
+
+
+def sim_argv(spec: VehicleSpec, hil: str | None) -> list[str]:
+    a = _py("sim") + ["--airframe", spec.airframe, "--instance", str(spec.instance), "--seed", str(spec.seed),
+                      "--speed", repr(spec.speed), "--home", ",".join(repr(v) for v in spec.home),
+                      "--peer-timeout", repr(spec.peer_timeout_s), "--wind", ",".join(repr(v) for v in spec.wind_ned_m_s),
+                      "--gust-std", repr(spec.gust_std_m_s), "--gps-fix-delay", repr(spec.gps_fix_delay_s),
+                      "--physics-dt-us", str(spec.physics_dt_us)]
+    if hil:
+        a += ["--hil", hil]
+    if spec.realtime:
+        a.append("--realtime")
+    if not spec.noise:
+        a.append("--no-noise")
+    if spec.duration_s is not None:
+        a += ["--duration", repr(spec.duration_s)]
+    if spec.log_dir:
+        a += ["--log-dir", spec.log_dir]
+    if spec.start_paused:
+        a.append("--start-paused")
+    if spec.truth:
+        a += ["--truth-rate", "250"]
+    return a
+
+
+def fcu_argv(spec: VehicleSpec, instance: int, hil: str, defaults: str) -> list[str]:
+    a = _py("fcu") + ["--instance", str(instance), "--hil", hil, "--defaults", defaults,
+                      "--airframe-name", os.path.splitext(os.path.basename(spec.airframe))[0],
+                      "--peer-timeout", repr(spec.peer_timeout_s)]
+    if spec.params_file:
+        a += ["--params", spec.params_file]
+    for name, value in spec.param_set.items():
+        a += ["--set", f"{name}={value}"]
+    for url in spec.mavlink:
+        a += ["--mavlink", url]
+    if spec.log_dir:
+        a += ["--log-dir", spec.log_dir]
+    if spec.realtime:
+        a.append("--realtime")
+    if spec.truth:
+        a.append("--truth")
+    if not spec.api_link:
+        a.append("--no-api-link")
+    if not spec.gcs_link:
+        a.append("--no-gcs-link")
+    return a
+
+
+@dataclass
+class RunningVehicle:
+    group: ProcessGroup
+    spec: VehicleSpec
+    instance: int
+    sysid: int
+    sim_ready: dict
+    fcu_ready: dict
+    tmpdir: str
+
+    def link_port(self, name: str) -> int | None:
+        return self.fcu_ready["links"].get(name, {}).get("port")
+
+
+def start_vehicle(spec: VehicleSpec, group: ProcessGroup | None = None, ready_timeout_s: float = 30.0) -> RunningVehicle:
+    """Start (vserial,) sim and fcu; return once both report ready. On failure everything is stopped."""
+    group = group or ProcessGroup()
+    tmpdir = tempfile.mkdtemp(prefix="fcuemu-")
+    try:
+        defaults = fcu_defaults_file(spec, tmpdir)
+        if spec.log_dir:
+            os.makedirs(spec.log_dir, exist_ok=True)
+        sim_hil = None
+        fcu_hil_serial = None
+        if spec.link == "serial":
+            scale = spec.speed if spec.speed > 0 else 0.0
+            group.spawn("vserial", _py("vserial") + ["--baud", str(spec.baud), "--rate-scale", repr(scale)])
+            vs = group.wait_ready("vserial", ready_timeout_s)
+            sim_hil = f"serial:{vs['a']}:{spec.baud}"
+            fcu_hil_serial = f"serial:{vs['b']}:{spec.baud}"
+        elif spec.link != "udp":
+            raise LaunchError(f"unknown link {spec.link!r} (udp or serial)")
+        group.spawn("sim", sim_argv(spec, sim_hil))
+        sim = group.wait_ready("sim", ready_timeout_s)
+        instance = int(sim["instance"])
+        hil = fcu_hil_serial or f"udpout:127.0.0.1:{sim['port']}"
+        group.spawn("fcu", fcu_argv(spec, instance, hil, defaults))
+        fcu = group.wait_ready("fcu", ready_timeout_s)
+        return RunningVehicle(group, spec, instance, fcu["sysid"], sim, fcu, tmpdir)
+    except BaseException:
+        group.stop()
+        raise
