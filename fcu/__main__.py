@@ -15,8 +15,22 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--sysid", type=int, default=None, help="MAVLink system id (default 1 + instance)")
     p.add_argument("--hil", default=None, help="link to the sim: udpout:HOST:PORT (default 127.0.0.1:4560+N) "
                    "or serial:DEVICE:BAUD")
-    p.add_argument("--mavlink", action="append", default=[], metavar="URL",
-                   help="extra MAVLink endpoint (udpin:, udpout:, tcpin:, serial:DEV:BAUD); repeatable")
+    p.add_argument("--mavlink", action="append", default=[], metavar="URL[;SPEC]",
+                   help="extra MAVLink endpoint (udpin:, udpout:, tcpin:, serial:DEV:BAUD); repeatable; a link "
+                        "spec after ';' emulates a radio on it, e.g. 'udpin:0.0.0.0:14560;loss=0.2,latency=80ms'")
+    p.add_argument("--gcs-url", default=None, metavar="URL",
+                   help="the GCS link's endpoint instead of udpout:127.0.0.1:14550 (e.g. serial:/dev/pts/3:57600)")
+    p.add_argument("--gcs-link", default=None, metavar="SPEC",
+                   help="emulate a radio on the GCS link: 'baud=57600,loss=0.1,burst=3,latency=80ms,jitter=20ms,"
+                        "duplex=full' (keys: baud txbuf loss burst latency jitter corrupt ecc duplex radio rssi noise "
+                        "down datarate trusted signing; preset 'sik'); see fcu/mavlink/README.md")
+    p.add_argument("--api-link", default=None, metavar="SPEC", help="the same for the API link (14540+N)")
+    p.add_argument("--seed", type=int, default=0, help="the vehicle's seed (link emulation's random draws)")
+    p.add_argument("--signing-key", default=None, metavar="KEY",
+                   help="MAVLink 2 signing key: 64 hex digits or a passphrase (SHA-256); signing on at start")
+    p.add_argument("--signing-file", default=None, metavar="FILE",
+                   help="where the signing key and timestamp persist (default: next to --params, "
+                        "NAME.signing.json)")
     p.add_argument("--no-api-link", action="store_true", help="do not stream to 127.0.0.1:14540+N")
     p.add_argument("--no-gcs-link", action="store_true", help="do not stream to 127.0.0.1:14550")
     p.add_argument("--params", default=None, metavar="FILE",

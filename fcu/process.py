@@ -16,7 +16,6 @@ with status 3. SIGTERM / Ctrl-C end it cleanly with a summary.
 from __future__ import annotations
 
 import json
-import math
 import os
 import select
 import signal
@@ -28,11 +27,15 @@ from .__main__ import API_BASE_PORT, GCS_PORT, HIL_BASE_PORT
 from .core import Firmware
 from .mavlink.dialect import mavlink
 from .mavlink.endpoint import Endpoint
+from .mavlink.linkemu import LinkConfig
+from .mavlink.hil import battery_from_hil, gps_from_hil, sensor_from_fields, sensor_from_hil
 from .mavlink.transport import TransportError
-from .mavlink.vehicle import VehicleInterface, SIM_CONTROL_CMD
+from .mavlink.commands import SIM_COMMANDS
+from .mavlink.vehicle import VehicleInterface
 from .params import ParamError, ParamRegistry
+
+from mavfast import Decoder, Encoder
 from .scheduler import Scheduler
-from .topics import BatterySample, GpsSample, SensorSample
 
 EXIT_PEER_LOST = 3
 HOUSEKEEPING_S = 0.25
@@ -74,6 +77,35 @@ class TlogWriter:
         self._f.close()
 
 
+class JitterStats:
+    """Real-time mode: how late each tick started against its deadline (1 us histogram bins)."""
+
+    def __init__(self):
+        self.hist = [0] * 10001
+        self.n = 0
+        self.max_s = 0.0
+        self.missed = 0
+
+    def add(self, late_s: float) -> None:
+        us = int(late_s * 1e6)
+        self.hist[us if 0 <= us < 10000 else (0 if us < 0 else 10000)] += 1
+        self.n += 1
+        if late_s > self.max_s:
+            self.max_s = late_s
+
+    def percentile_us(self, p: float) -> int:
+        target, seen = p / 100.0 * self.n, 0
+        for us, c in enumerate(self.hist):
+            seen += c
+            if seen >= target:
+                return us
+        return 10000
+
+    def summary(self) -> dict:
+        return {"ticks": self.n, "p50_us": self.percentile_us(50), "p99_us": self.percentile_us(99),
+                "max_us": round(self.max_s * 1e6, 1), "missed_periods": self.missed}
+
+
 class FcuProcess:
     def __init__(self, args):
         self.args = args
@@ -93,17 +125,21 @@ class FcuProcess:
         # Links.
         hil_url = args.hil or f"udpout:127.0.0.1:{HIL_BASE_PORT + args.instance}"
         self.hil = Endpoint.open("hil", hil_url, self.sysid, 1, self.tlog)
+        # The hot pair on the fast path (mavfast, byte-identical to pymavlink); the rest via pymavlink.
+        self._sensor_dec = Decoder(mavlink.MAVLink_hil_sensor_message)
+        self._controls_enc = Encoder(mavlink.MAVLink_hil_actuator_controls_message, self.hil.mav)
+        self._hil_sock = getattr(self.hil.transport, "sock", None)  # UDP: read datagram by datagram
         links = []
         if not args.no_api_link:
             links.append(Endpoint.open("api", f"udpout:127.0.0.1:{API_BASE_PORT + args.instance}", self.sysid, 1, self.tlog))
         if not args.no_gcs_link:
-            links.append(Endpoint.open("gcs", f"udpout:127.0.0.1:{GCS_PORT}", self.sysid, 1, self.tlog))
+            links.append(Endpoint.open("gcs", args.gcs_url or f"udpout:127.0.0.1:{GCS_PORT}", self.sysid, 1, self.tlog))
         for i, url in enumerate(args.mavlink):
             links.append(Endpoint.open(f"extra{i}", url, self.sysid, 1, self.tlog))
         self.links = links
         self.vehicle = VehicleInterface(self.fw, links, sysid=self.sysid, airframe=args.airframe_name,
                                         forward_to_sim=self._forward_to_sim, clock_utc_us=self._utc_us,
-                                        onboard_links={"api"})
+                                        onboard_links={"api"}, link_config=LinkConfig.from_args(args))
         self.vehicle.add_tasks(self.sched)
         self.steplog = None
         if self.log_dir:
@@ -139,39 +175,72 @@ class FcuProcess:
         return self.utc_start_us + self.t_us
 
     # -- HIL ----------------------------------------------------------------
+    def _on_sample(self, sample) -> None:
+        """A new HIL_SENSOR: one scheduler tick in lockstep (a repeat is answered from cache)."""
+        t = sample.time_us
+        if t == self.last_sensor_t and self.last_controls_bytes is not None:
+            self.stats["duplicates"] += 1
+            self.hil.send_bytes(self.last_controls_bytes)
+            return
+        if t < self.last_sensor_t:
+            self.stats["backwards"] += 1
+            return
+        self.last_sensor_t = t
+        self.stats["samples"] += 1
+        self.fw.on_sensor(sample)
+        if not self.args.realtime:
+            self.t_us = t
+            self.sched.run(t)
+
+    def _hil_datagrams(self) -> list:
+        sock = self._hil_sock
+        if sock is None:  # a serial line: a byte stream
+            data = self.hil.transport.recv()
+            return [data] if data else []
+        chunks = []
+        while True:
+            try:
+                chunks.append(sock.recv(65535))
+            except (BlockingIOError, InterruptedError):
+                return chunks
+            except ConnectionRefusedError:
+                continue
+
+    def _service_hil(self) -> None:
+        ep = self.hil
+        chunks = self._hil_datagrams()
+        if not chunks:
+            return
+        self.last_hil_rx = time.monotonic()
+        for data in chunks:
+            ep.stats.rx_bytes += len(data)
+            if self._hil_sock is not None and ep.mav.buf_len() == 0:
+                f = self._sensor_dec.fields(data)
+                if f is not None:
+                    ep.stats.rx_msgs += 1
+                    if self.tlog is not None:
+                        self.tlog(data)
+                    self._on_sample(sensor_from_fields(f))
+                    continue
+            msgs = ep.parse(data)
+            if msgs:
+                self._on_hil(msgs)
+
     def _on_hil(self, msgs) -> None:
         fw = self.fw
         for m in msgs:
             mid = m.get_msgId()
             if mid == mavlink.MAVLINK_MSG_ID_HIL_SENSOR:
-                t = m.time_usec
-                if t == self.last_sensor_t and self.last_controls_bytes is not None:
-                    self.stats["duplicates"] += 1
-                    self.hil.send_bytes(self.last_controls_bytes)
-                    continue
-                if t < self.last_sensor_t:
-                    self.stats["backwards"] += 1
-                    continue
-                self.last_sensor_t = t
-                self.stats["samples"] += 1
-                fw.on_sensor(SensorSample(t, (m.xacc, m.yacc, m.zacc), (m.xgyro, m.ygyro, m.zgyro),
-                                          (m.xmag, m.ymag, m.zmag), m.abs_pressure, m.pressure_alt,
-                                          m.temperature, m.fields_updated))
-                if not self.args.realtime:
-                    self.t_us = t
-                    self.sched.run(t)
+                self._on_sample(sensor_from_hil(m))
             elif mid == mavlink.MAVLINK_MSG_ID_HIL_GPS:
-                fw.on_gps(GpsSample(m.time_usec, m.fix_type, m.lat * 1e-7, m.lon * 1e-7, m.alt * 1e-3,
-                                    m.eph * 0.01, m.epv * 0.01, (m.vn * 0.01, m.ve * 0.01, m.vd * 0.01),
-                                    m.satellites_visible))
+                fw.on_gps(gps_from_hil(m))
             elif mid == mavlink.MAVLINK_MSG_ID_HIL_STATE_QUATERNION:
                 fw.on_truth(m)
                 self.vehicle.on_truth(m)
             elif mid == mavlink.MAVLINK_MSG_ID_BATTERY_STATUS:
-                v = m.voltages[0] * 1e-3 if m.voltages[0] != 65535 else math.nan
-                fw.on_battery(BatterySample(self.t_us, v, m.current_battery * 0.01))
+                fw.on_battery(battery_from_hil(m, self.t_us))
             elif mid == mavlink.MAVLINK_MSG_ID_COMMAND_ACK:
-                if m.command == SIM_CONTROL_CMD:
+                if m.command in SIM_COMMANDS:
                     self.vehicle.on_sim_ack(m)
 
     def _forward_to_sim(self, msg) -> None:
@@ -180,10 +249,9 @@ class FcuProcess:
     def _task_hil_out(self, t_us: int) -> None:
         out = self.fw.outputs
         c = out.controls
-        controls = [c[0], c[1], c[2], c[3]] + [0.0] * 12
+        controls = [c[0], c[1], c[2], c[3], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
         mode = (_ARMED | _CUSTOM) if out.armed else _CUSTOM
-        msg = mavlink.MAVLink_hil_actuator_controls_message(self.last_sensor_t, controls, mode, 1)
-        buf = msg.pack(self.hil.mav)
+        buf = self._controls_enc.pack(self.last_sensor_t, controls, mode, 1)
         self.last_controls_bytes = buf
         self.hil.send_bytes(buf)
         if self.tlog is not None:
@@ -213,6 +281,7 @@ class FcuProcess:
             poller.register(ep.fileno(), select.POLLIN)
             by_fd[ep.fileno()] = ep
         self._hil_heartbeat()
+        self.vehicle.send_heartbeats()  # clients see the vehicle at once, before the sim connects
         emit({"event": "ready", "process": "fcu", "sysid": self.sysid, "pid": os.getpid(),
               "hil": self.hil.transport.description,
               "links": {ep.name: {"url": ep.transport.description, "port": ep.port} for ep in self.links}})
@@ -228,9 +297,12 @@ class FcuProcess:
         finally:
             wall = time.monotonic() - wall0
             self.close()
-            emit({"event": "summary", "process": "fcu", "rc": rc, "sim_time_s": self.t_us / 1e6,
-                  "wall_time_s": round(wall, 3), "rtf": round(self.t_us / 1e6 / wall, 2) if wall > 0 else 0.0,
-                  "tasks": self.sched.report(), **self.stats})
+            summary = {"event": "summary", "process": "fcu", "rc": rc, "sim_time_s": self.t_us / 1e6,
+                       "wall_time_s": round(wall, 3), "rtf": round(self.t_us / 1e6 / wall, 2) if wall > 0 else 0.0,
+                       "tasks": self.sched.report(), **self.stats}
+            if getattr(self, "jitter", None) is not None:
+                summary["period_jitter"] = self.jitter.summary()
+            emit(summary)
         return rc
 
     def _service(self, events, by_fd) -> None:
@@ -238,12 +310,11 @@ class FcuProcess:
             ep = by_fd.get(fd)
             if ep is None:
                 continue
-            msgs = ep.poll()
             if ep is self.hil:
-                if msgs:
-                    self.last_hil_rx = time.monotonic()
-                    self._on_hil(msgs)
-            elif msgs:
+                self._service_hil()
+                continue
+            msgs = ep.poll()
+            if msgs:
                 self.vehicle.handle(ep, msgs)
 
     def _housekeeping(self) -> int | None:
@@ -274,7 +345,7 @@ class FcuProcess:
         next_tick = t0 + period
         next_house = t0 + HOUSEKEEPING_S
         k = 0
-        self.missed_ticks = 0
+        self.jitter = JitterStats()
         while True:
             now = time.monotonic()
             wait = next_tick - now - SPIN_S
@@ -285,6 +356,7 @@ class FcuProcess:
                 continue
             while time.monotonic() < next_tick:  # spin the last fraction of a millisecond
                 pass
+            self.jitter.add(time.monotonic() - next_tick)
             k += 1
             self.t_us = k * self.sched.tick_period_us
             self.sched.run(self.t_us)
@@ -292,7 +364,7 @@ class FcuProcess:
             late = time.monotonic() - next_tick
             if late > 0:  # skip whole periods we can no longer make
                 skipped = int(late / period) + 1
-                self.missed_ticks += skipped
+                self.jitter.missed += skipped
                 next_tick += skipped * period
             events = poller.poll(0)
             if events:
@@ -304,6 +376,7 @@ class FcuProcess:
                 next_house = time.monotonic() + HOUSEKEEPING_S
 
     def close(self) -> None:
+        self.vehicle.close()
         if self.steplog is not None:
             self.steplog.close()
         if self.tlog is not None:

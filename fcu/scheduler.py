@@ -76,6 +76,7 @@ class Task:
     fn: Callable[[int], None]
     period_us: int = 0
     next_due_us: int = 0
+    budget_ns: int = 0
     stats: TaskStats = field(default_factory=TaskStats)
 
 
@@ -97,7 +98,7 @@ class Scheduler:
         if any(t.name == name for t in self.tasks):
             raise ValueError(f"task {name} added twice")
         period = int(round(1e6 / rate_hz))
-        task = Task(name, rate_hz, budget_us, fn, period)
+        task = Task(name, rate_hz, budget_us, fn, period, 0, budget_us * 1000)
         self.tasks.append(task)
         return task
 
@@ -110,19 +111,31 @@ class Scheduler:
         self.ticks += 1
         # Half a tick of slack: a 50 Hz task on a 250 Hz clock runs every 5th tick even
         # if the sensor timestamps jitter by a few microseconds.
-        slack = self.tick_period_us // 2
-        profile = self.profile
-        for task in self.tasks:
-            if t_us + slack < task.next_due_us:
-                continue
-            # Advance by whole periods (skipping missed ones) so the schedule stays on its grid.
-            while task.next_due_us <= t_us + slack:
-                task.next_due_us += task.period_us
-            if profile:
+        horizon = t_us + self.tick_period_us // 2
+        if self.profile:
+            for task in self.tasks:
+                due = task.next_due_us
+                if horizon < due:
+                    continue
+                # Advance by whole periods (skipping missed ones) so the schedule stays on its grid.
+                period = task.period_us
+                due += period
+                while due <= horizon:
+                    due += period
+                task.next_due_us = due
                 t0 = _perf_ns()
                 task.fn(t_us)
-                task.stats.add(_perf_ns() - t0, task.budget_us * 1000)
-            else:
+                task.stats.add(_perf_ns() - t0, task.budget_ns)
+        else:
+            for task in self.tasks:
+                due = task.next_due_us
+                if horizon < due:
+                    continue
+                period = task.period_us
+                due += period
+                while due <= horizon:
+                    due += period
+                task.next_due_us = due
                 task.fn(t_us)
 
     def report(self) -> dict:

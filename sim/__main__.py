@@ -32,7 +32,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--wind", default="0,0,0", help="constant wind N,E,D in m/s")
     p.add_argument("--gust-std", type=float, default=0.0, help="gust standard deviation, m/s")
     p.add_argument("--gps-fix-delay", type=float, default=0.0, help="seconds before GPS gets a 3D fix")
-    p.add_argument("--truth-rate", type=float, default=50.0, help="HIL_STATE_QUATERNION rate, Hz")
+    p.add_argument("--truth-rate", type=float, default=10.0,
+                   help="HIL_STATE_QUATERNION rate, Hz (the fcu logs and relays it; --truth needs 250)")
 
 
 def _floats(text: str, n: int, what: str) -> tuple:

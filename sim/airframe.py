@@ -22,6 +22,8 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Mapping
 
+from .motors import DcMotorParams
+
 AIRFRAME_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "airframes")
 
 # PX4 motor order: (sign of x, sign of y, spin) per motor, for each frame.
@@ -89,8 +91,8 @@ class SensorNoise:
 class GpsNoise:
     """GPS receiver: white noise per fix, constant bias per run, reported accuracies, satellites."""
     rate_hz: float = 10.0
-    noise_std_h_m: float = 0.2
-    noise_std_v_m: float = 0.3
+    noise_std_h_m: float = 0.05
+    noise_std_v_m: float = 0.1
     noise_std_vel_m_s: float = 0.05
     bias_std_h_m: float = 0.3
     bias_std_v_m: float = 0.5
@@ -127,6 +129,8 @@ class Airframe:
     sources: Mapping[str, str] = field(default_factory=dict, compare=False)
     description: str = ""
     path: str = ""
+    motor_model: str = "lag"                 # "lag" (first order, motor_tau_s) or "dc" (sim.motors)
+    dc_motor: DcMotorParams | None = None    # [motors.dc], required by model = "dc"
 
     def hover_omega_rad_s(self, gravity_m_s2: float = 9.80665) -> float:
         """Equal rotor speed whose total thrust carries the weight (rad/s)."""
@@ -266,13 +270,14 @@ class _Parser:
         mass = self.get(body, "mass_kg", "body.mass_kg", "pos")
         inertia = self.get(body, "inertia_kg_m2", "body.inertia_kg_m2", "vec3pos")
         mot = self.table(doc, "motors", {"omega_min_rad_s", "omega_max_rad_s", "motor_tau_s",
-                                         "rotor_inertia_kg_m2"}, required=True)
+                                         "rotor_inertia_kg_m2", "model", "dc"}, required=True)
         w_max = self.get(mot, "omega_max_rad_s", "motors.omega_max_rad_s", "pos")
         w_min = self.get(mot, "omega_min_rad_s", "motors.omega_min_rad_s", "nonneg", 0.0)
         if w_min >= w_max:
             self.fail("motors.omega_min_rad_s", f"must be below omega_max_rad_s ({w_max})")
         tau = self.get(mot, "motor_tau_s", "motors.motor_tau_s", "pos", 0.02)
         j_r = self.get(mot, "rotor_inertia_kg_m2", "motors.rotor_inertia_kg_m2", "nonneg", 0.0)
+        motor_model, dc_motor = self.motor_model(mot, j_r)
         rotors = self.rotors(doc, frame)
         drag = self.table(doc, "drag", {"linear_kg_s", "quadratic_kg_m"})
         lin = self.get(drag, "linear_kg_s", "drag.linear_kg_s", "vec3nonneg", (0.0, 0.0, 0.0))
@@ -285,7 +290,30 @@ class _Parser:
                         motor_tau_s=tau, drag_linear_kg_s=lin, drag_quadratic_kg_m=quad, effects=effects,
                         battery=self.battery(doc), sensors=self.sensors(doc),
                         sources=MappingProxyType(dict(self.sources)), description=description,
-                        path=os.path.abspath(self.path) if os.path.exists(self.path) else self.path)
+                        path=os.path.abspath(self.path) if os.path.exists(self.path) else self.path,
+                        motor_model=motor_model, dc_motor=dc_motor)
+
+    def motor_model(self, mot: dict, j_r: float) -> tuple[str, DcMotorParams | None]:
+        """[motors] model ("lag" default, or "dc") and the [motors.dc] armature constants."""
+        model = self.get(mot, "model", "motors.model", "str", "lag")
+        if model not in ("lag", "dc"):
+            self.fail("motors.model", f'must be "lag" or "dc" (got {model!r})')
+        kinds = {"resistance_ohm": "pos", "inductance_h": "pos", "ke_v_s_per_rad": "pos",
+                 "kt_nm_per_a": "pos", "friction_nm_s_per_rad": "nonneg"}
+        if "dc" not in mot:
+            if model == "dc":
+                self.fail("motors.dc", 'model = "dc" needs a [motors.dc] table (' + ", ".join(kinds) + ")")
+            return model, None
+        t = self.table(mot, "dc", set(kinds), prefix="motors.")
+        pre = "motors.dc."
+        ke = self.get(t, "ke_v_s_per_rad", pre + "ke_v_s_per_rad", "pos")
+        dc = DcMotorParams(self.get(t, "resistance_ohm", pre + "resistance_ohm", "pos"),
+                           self.get(t, "inductance_h", pre + "inductance_h", "pos"), ke,
+                           self.get(t, "kt_nm_per_a", pre + "kt_nm_per_a", "pos", ke),  # SI: Kt = Ke
+                           self.get(t, "friction_nm_s_per_rad", pre + "friction_nm_s_per_rad", "nonneg", 0.0))
+        if model == "dc" and not j_r > 0:
+            self.fail("motors.rotor_inertia_kg_m2", 'model = "dc" needs the rotor + prop inertia (> 0)')
+        return model, dc
 
     def rotors(self, doc: dict, frame: str) -> tuple[Rotor, ...]:
         keys = {"kt_n_per_rad2_s2", "kq_nm_per_rad2_s2", "z_m"}

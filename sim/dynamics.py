@@ -22,7 +22,10 @@ Sign derivations (world NED, body FRD, z down):
   and then the cheaper world-axes form is used.
 - Quaternion kinematics: q_dot = 1/2 q (x) (0, p, q, r) with body rates in FRD.
 - Motors: w_dot = (w_cmd - w) / tau (motor_lag on); with motor_lag off the rotor speed *is* the
-  command: forces use w_cmd and w_dot = 0.
+  command: forces use w_cmd and w_dot = 0. With the airframe's DC motor model (sim.motors) the
+  armature currents are extra state the plant keeps (`derivatives(..., i_arm=...)`).
+- External torque (a disturbance, body FRD, N m, `Model(..., external_torque_nm=...)`): added
+  to tau, e.g. a centre-of-gravity offset or a damaged prop.
 
 Translational: v_dot = R(q) F_body / m + (0, 0, g). Rotational: w_dot = I^-1 (tau - w x I w - w x h).
 """
@@ -55,18 +58,24 @@ class Model:
     """
 
     def __init__(self, airframe: Airframe, gravity_m_s2: float = G0,
-                 efficiency: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)):
+                 efficiency: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0),
+                 external_torque_nm: tuple[float, float, float] = (0.0, 0.0, 0.0)):
         af = airframe
         eff = af.effects
         self.airframe = af
         self.gravity_m_s2 = float(gravity_m_s2)
         self.efficiency = tuple(float(e) for e in efficiency)
+        self.external_torque_nm = tuple(float(t) for t in external_torque_nm)
         self.mass_kg = af.mass_kg
         self.inertia_kg_m2 = af.inertia_kg_m2
         self.kt = tuple(r.kt_n_per_rad2_s2 * e for r, e in zip(af.rotors, self.efficiency))
         self.kq = tuple(r.kq_nm_per_rad2_s2 * e for r, e in zip(af.rotors, self.efficiency))
         self.motor_lag = eff.motor_lag
         self.motor_tau_s = af.motor_tau_s
+        # DC motor (sim.motors): only with the lag effect on (off = ideal motors, whatever the model).
+        self.dc = af.dc_motor if (eff.motor_lag and af.motor_model == "dc") else None
+        self.dc_supply_v = tuple(af.dc_motor.supply_v(r.kq_nm_per_rad2_s2, af.omega_max_rad_s)
+                                 for r in af.rotors) if self.dc is not None else ()
         self.omega_min_rad_s = af.omega_min_rad_s
         self.omega_max_rad_s = af.omega_max_rad_s
         self.drag = eff.drag and any(af.drag_linear_kg_s)
@@ -103,6 +112,8 @@ def _make_rates(m: Model):
     quad = m.quadratic_drag
     ax_, ay_, az_ = (a * mi for a in m.drag_linear_kg_s)
     cx_, cy_, cz_ = (c * mi for c in m.drag_quadratic_kg_m)
+    ext = any(m.external_torque_nm)
+    ex_, ey_, ez_ = (t / i for t, i in zip(m.external_torque_nm, af.inertia_kg_m2))
 
     def rates(vx, vy, vz, qw, qx, qy, qz, p, q, r, w1, w2, w3, w4, wn, we, wd):
         s1 = w1 * w1
@@ -151,6 +162,10 @@ def _make_rates(m: Model):
         if gyro:
             dp -= q * (hx1 * w1 + hx2 * w2 + hx3 * w3 + hx4 * w4)
             dq += p * (hy1 * w1 + hy2 * w2 + hy3 * w3 + hy4 * w4)
+        if ext:
+            dp += ex_
+            dq += ey_
+            dr += ez_
         return (ax, ay, az,
                 -0.5 * (qx * p + qy * q + qz * r),
                 0.5 * (qw * p + qy * r - qz * q),
@@ -161,10 +176,22 @@ def _make_rates(m: Model):
     return rates
 
 
-def derivatives(x, w_cmd, model: Model, wind_ned_m_s=(0.0, 0.0, 0.0)) -> list[float]:
-    """x_dot (17 floats) for state x, rotor speed commands w_cmd (rad/s), wind (NED m/s). Pure."""
+def derivatives(x, w_cmd, model: Model, wind_ned_m_s=(0.0, 0.0, 0.0), i_arm=None) -> list[float]:
+    """x_dot (17 floats) for state x, rotor speed commands w_cmd (rad/s), wind (NED m/s). Pure.
+
+    DC motor model: i_arm are the armature currents (A); None = quasi-static, (V - Ke w) / R.
+    Their own rates are `dc_current_rates`."""
     c1, c2, c3, c4 = w_cmd
-    if model.motor_lag:
+    if model.dc is not None:
+        dc = model.dc
+        w1, w2, w3, w4 = x[W1], x[W2], x[W3], x[W4]
+        ws = (w1, w2, w3, w4)
+        volts = dc_volts(w_cmd, model)
+        cur = i_arm if i_arm is not None else [(v - dc.ke_v_s_per_rad * w) / dc.resistance_ohm for v, w in zip(volts, ws)]
+        j = model.airframe.rotor_inertia_kg_m2
+        dw = [(dc.kt_nm_per_a * i - k * w * abs(w) - dc.friction_nm_s_per_rad * w) / j
+              for i, w, k in zip(cur, ws, model.kq)]
+    elif model.motor_lag:
         w1, w2, w3, w4 = x[W1], x[W2], x[W3], x[W4]
         k = 1.0 / model.motor_tau_s
         dw = [(c1 - w1) * k, (c2 - w2) * k, (c3 - w3) * k, (c4 - w4) * k]
@@ -175,6 +202,19 @@ def derivatives(x, w_cmd, model: Model, wind_ned_m_s=(0.0, 0.0, 0.0)) -> list[fl
     body = model.rates(x[VX], x[VY], x[VZ], x[QW], x[QX], x[QY], x[QZ], x[P], x[Q], x[R],
                        w1, w2, w3, w4, wn, we, wd)
     return [x[VX], x[VY], x[VZ], *body, *dw]
+
+
+def dc_volts(w_cmd, model: Model) -> tuple:
+    """Armature voltages of the DC motor model for speed commands w_cmd: V_max_i w_cmd_i / w_max."""
+    wm = model.omega_max_rad_s
+    return tuple(v * c / wm for v, c in zip(model.dc_supply_v, w_cmd))
+
+
+def dc_current_rates(x, w_cmd, model: Model, i_arm) -> list[float]:
+    """d i_arm / dt (A/s) of the DC motor model: (V - R i - Ke w) / L."""
+    dc = model.dc
+    return [(v - dc.resistance_ohm * i - dc.ke_v_s_per_rad * w) / dc.inductance_h
+            for v, i, w in zip(dc_volts(w_cmd, model), i_arm, x[W1:W4 + 1])]
 
 
 def f(t, x, u, params) -> list[float]:

@@ -6,6 +6,11 @@ w_dot = (c - w) / tau with c held over the step, so their stage values are the e
 w(t) = c + (w0 - c) exp(-t / tau) at t = 0, h/2, h: the same f, no stiffness limit on tau / h, and
 no overshoot past the command (w stays inside [w_min, w_max]). With motor_lag off the rotors
 are at the command throughout. The quaternion is renormalised after each step.
+
+With the DC motor model (sim.motors) the rotor subsystem, still decoupled from the body, is
+(armature current, speed) per rotor, advanced by `sim.motors.dc_step` over two half steps to
+give the stage speeds at h/2 and h; the step then takes the currents as a fifth argument, a
+4-list it updates in place: step(x, c, h, wind, i_arm).
 """
 
 from __future__ import annotations
@@ -16,16 +21,37 @@ from .dynamics import Model
 
 
 def make_rk4(model: Model):
-    """step(x, c, h, wind) -> new state list: one RK4 step of h seconds with commands c (rad/s)."""
+    """step(x, c, h, wind) -> new state list: one RK4 step of h seconds with commands c (rad/s).
+
+    DC motor model: step(x, c, h, wind, i_arm), i_arm (4 currents, A) updated in place."""
     rates = model.rates
     lag = model.motor_lag
     tau = model.motor_tau_s
+    dc = model.dc
+    if dc is not None:
+        from .motors import dc_step
 
-    def step(x, c, h, wind):
+        supply = tuple(v / model.omega_max_rad_s for v in model.dc_supply_v)
+        kq = model.kq
+        jr = model.airframe.rotor_inertia_kg_m2
+
+    def step(x, c, h, wind, i_arm=None):
         px, py, pz, vx, vy, vz, qw, qx, qy, qz, p, q, r, w1, w2, w3, w4 = x
         c1, c2, c3, c4 = c
         wn, we, wd = wind
-        if lag:
+        if dc is not None:
+            hh = 0.5 * h
+            mid, end = [], []
+            for j, w in enumerate((w1, w2, w3, w4)):
+                v = supply[j] * c[j]
+                im, wm_ = dc_step(i_arm[j], w, v, hh, dc, kq[j], jr)
+                ie, we_ = dc_step(im, wm_, v, hh, dc, kq[j], jr)
+                i_arm[j] = ie
+                mid.append(wm_)
+                end.append(we_)
+            m1, m2, m3, m4 = mid
+            e1, e2, e3, e4 = end
+        elif lag:
             eh = math.exp(-0.5 * h / tau)
             ef = eh * eh
             d1 = w1 - c1

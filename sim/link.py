@@ -15,6 +15,10 @@ re-offers sample 0: vehicle time starts with the firmware, so a run is a functio
 inputs and seed, never of start-up timing. In real-time mode (no lockstep) the physics
 freewheels at speed x wall clock with the latest controls.
 
+Disturbances (scenarios): COMMAND_LONG `SIM_DISTURB_CMD` (MAV_CMD_USER_2 = 31011), param1 =
+1 wind (param2..4 = N, E, D m/s, param5 = gust std m/s) or 2 fault (param2 = FAULT_IDS key,
+param3 = value); acked at once.
+
 Time control (PX4 has none; CI users miss it most): COMMAND_LONG `SIM_CONTROL_CMD`
 (MAV_CMD_USER_1 = 31010) on this link, relayed by the fcu from its clients:
   param1 = 0 run, 1 pause, 2 step param2 periods then pause; param3 = speed factor
@@ -37,8 +41,15 @@ import time
 
 from pymavlink.dialects.v20 import common as mavlink
 
-SIM_CONTROL_CMD = 31010  # MAV_CMD_USER_1
+from mavfast import Decoder, Encoder
+
+SIM_CONTROL_CMD = 31010  # MAV_CMD_USER_1: time control
+SIM_DISTURB_CMD = 31011  # MAV_CMD_USER_2: wind / faults (scenarios)
 SIM_RUN, SIM_PAUSE, SIM_STEP = 0, 1, 2
+DISTURB_WIND, DISTURB_FAULT = 1, 2
+# SIM_DISTURB_CMD param2 of a fault -> the plant's fault name (param3 = value).
+FAULT_IDS = {1: "motor1_efficiency", 2: "motor2_efficiency", 3: "motor3_efficiency", 4: "motor4_efficiency",
+             10: "gps_lost", 11: "mag_lost", 12: "baro_lost"}
 SIM_COMPID = 51
 RESEND_S = 0.1
 KEEPALIVE_S = 0.25
@@ -65,7 +76,10 @@ class UdpServer:
     def fileno(self) -> int:
         return self.sock.fileno()
 
-    def recv(self) -> bytes:
+    datagrams = True
+
+    def recv_all(self) -> list:
+        """Every datagram waiting now."""
         chunks = []
         while True:
             try:
@@ -78,7 +92,10 @@ class UdpServer:
                 self.peer = addr
                 self.sock.connect(addr)  # send() to a connected socket skips the address lookup
             chunks.append(data)
-        return b"".join(chunks)
+        return chunks
+
+    def recv(self) -> bytes:
+        return b"".join(self.recv_all())
 
     def send(self, data: bytes) -> None:
         if self.peer is None:
@@ -103,8 +120,14 @@ class SerialPort:
         self.port = None
         self.description = f"serial:{device}:{baud}"
 
+    datagrams = False
+
     def fileno(self) -> int:
         return self.fd
+
+    def recv_all(self) -> list:
+        data = self.recv()
+        return [data] if data else []
 
     def recv(self) -> bytes:
         chunks = []
@@ -148,12 +171,15 @@ class SimLink:
 
     def __init__(self, plant, transport, *, sysid: int = 1, speed: float = 1.0, lockstep: bool = True,
                  control_period_us: int = 4000, peer_timeout_s: float = 1.0, connect_timeout_s: float = 30.0,
-                 truth_rate_hz: float = 50.0, battery_rate_hz: float = 10.0, duration_s: float | None = None,
+                 truth_rate_hz: float = 10.0, battery_rate_hz: float = 10.0, duration_s: float | None = None,
                  start_paused: bool = False, log=None, out=None):
         self.plant = plant
         self.t = transport
         self.mav = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=SIM_COMPID)
         self.mav.robust_parsing = True
+        # The hot pair on the fast path (mavfast); everything else through pymavlink.
+        self._sensor_enc = Encoder(mavlink.MAVLink_hil_sensor_message, self.mav)
+        self._controls_dec = Decoder(mavlink.MAVLink_hil_actuator_controls_message)
         self.speed = speed
         self.lockstep = lockstep
         self.period_us = control_period_us
@@ -178,39 +204,27 @@ class SimLink:
         self.exit_reason = None
 
     # -- wire format --------------------------------------------------------
-    def _pack_cycle(self) -> bytes:
+    def _pack_cycle(self) -> list:
+        """This cycle's bytes, as the datagrams to send: GPS / truth / battery (when due) first,
+        then HIL_SENSOR alone, so the firmware takes it on the fast path. A serial line gets
+        them as one write."""
         p = self.plant
         mav = self.mav
-        t_us = p.time_us
         parts = []
         g = p.sample_gps()
         if g is not None:
-            vn, ve, vd = g.vel_ned_m_s
-            vel = math.sqrt(vn * vn + ve * ve)
-            cog = (math.degrees(math.atan2(ve, vn)) % 360.0) if vel > 0.05 else 0.0
-            parts.append(mavlink.MAVLink_hil_gps_message(
-                t_us, g.fix_type, int(round(g.lat_deg * 1e7)), int(round(g.lon_deg * 1e7)),
-                int(round(g.alt_amsl_m * 1000.0)), _u16(g.eph_m * 100.0), _u16(g.epv_m * 100.0),
-                _u16(vel * 100.0), _i16(vn * 100.0), _i16(ve * 100.0), _i16(vd * 100.0),
-                _u16(cog * 100.0), g.satellites, 0, 0).pack(mav))
+            parts.append(mavlink.MAVLink_hil_gps_message(*hil_gps_fields(g)).pack(mav))
+            mav.seq = (mav.seq + 1) & 0xFF
         if self.truth_every and self.k % self.truth_every == 0:
             parts.append(self._truth_msg().pack(mav))
+            mav.seq = (mav.seq + 1) & 0xFF
         if self.k % self.battery_every == 0:
-            b = p.battery_reading()
-            cells = [65535] * 10
-            cells[0] = min(65534, int(round(b.voltage_v * 1000.0)))
-            parts.append(mavlink.MAVLink_battery_status_message(
-                0, mavlink.MAV_BATTERY_FUNCTION_ALL, mavlink.MAV_BATTERY_TYPE_LIPO, 2500, cells,
-                int(round(b.current_a * 100.0)), int(round(b.consumed_mah)), -1,
-                int(round(b.remaining * 100.0))).pack(mav))
-        s = p.sample_sensors()
-        ax, ay, az = s.accel_frd_m_s2
-        gx, gy, gz = s.gyro_frd_rad_s
-        mx, my, mz = s.mag_frd_gauss
-        parts.append(mavlink.MAVLink_hil_sensor_message(
-            t_us, ax, ay, az, gx, gy, gz, mx, my, mz, s.abs_pressure_hpa, 0.0, s.pressure_alt_m,
-            s.temperature_c, s.fields_updated, 0).pack(mav))
-        return b"".join(parts)
+            parts.append(mavlink.MAVLink_battery_status_message(*battery_fields(p.battery_reading())).pack(mav))
+            mav.seq = (mav.seq + 1) & 0xFF
+        sensor = self._sensor_enc.pack(*hil_sensor_fields(p.sample_sensors()))
+        if not self.t.datagrams:
+            return [b"".join(parts) + sensor]
+        return [b"".join(parts), sensor] if parts else [sensor]
 
     def _truth_msg(self):
         tr = self.plant.truth()
@@ -225,12 +239,22 @@ class SimLink:
             _i16(vn * 100.0), _i16(ve * 100.0), _i16(vd * 100.0), 0, 0,
             _i16(ax / g0 * 1000.0), _i16(ay / g0 * 1000.0), _i16(az / g0 * 1000.0))
 
+    def _send_msg(self, msg) -> None:
+        """Send one pymavlink message (pack() uses the sequence number; only send() would advance it)."""
+        self._send(msg.pack(self.mav))
+        self.mav.seq = (self.mav.seq + 1) & 0xFF
+
     def _heartbeat(self) -> None:
-        self._send(mavlink.MAVLink_heartbeat_message(
-            mavlink.MAV_TYPE_GENERIC, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, mavlink.MAV_STATE_ACTIVE, 3).pack(self.mav))
+        self._send_msg(mavlink.MAVLink_heartbeat_message(
+            mavlink.MAV_TYPE_GENERIC, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, mavlink.MAV_STATE_ACTIVE, 3))
 
     def _send(self, data: bytes) -> None:
         self.t.send(data)
+        self.last_tx_wall = time.monotonic()
+
+    def _send_cycle(self, datagrams: list) -> None:
+        for d in datagrams:
+            self.t.send(d)
         self.last_tx_wall = time.monotonic()
 
     # -- receive ------------------------------------------------------------
@@ -240,34 +264,61 @@ class SimLink:
             r, _, _ = select.select([self.t], [], [], wait_s)
             if not r:
                 return False
-        data = self.t.recv()
-        if not data:
+        chunks = self.t.recv_all()
+        if not chunks:
             return False
         self.last_rx_wall = time.monotonic()
         got = False
-        try:
-            msgs = self.mav.parse_buffer(data) or []
-        except mavlink.MAVError:
-            self.stats["bad_frames"] += 1
-            return False
-        t_now = self.plant.time_us
-        for m in msgs:
-            mid = m.get_msgId()
-            if mid == mavlink.MAVLINK_MSG_ID_HIL_ACTUATOR_CONTROLS:
-                if m.time_usec == t_now or not self.lockstep:
-                    c = m.controls
-                    self.controls = (c[0], c[1], c[2], c[3])
-                    self.armed = bool(m.mode & _ARMED_FLAG)
-                    got = True
-                else:
-                    self.stats["stale_controls"] += 1
-            elif mid == mavlink.MAVLINK_MSG_ID_COMMAND_LONG:
-                self._command(m)
-            elif mid == mavlink.MAVLINK_MSG_ID_BAD_DATA:
+        mav = self.mav
+        for data in chunks:
+            if self.t.datagrams and mav.buf_len() == 0:
+                f = self._controls_dec.fields(data)  # time_usec, controls, mode, flags
+                if f is not None:
+                    got |= self._controls(f[0], f[1], f[2])
+                    continue
+            try:
+                msgs = mav.parse_buffer(data) or []
+            except mavlink.MAVError:
                 self.stats["bad_frames"] += 1
+                continue
+            for m in msgs:
+                mid = m.get_msgId()
+                if mid == mavlink.MAVLINK_MSG_ID_HIL_ACTUATOR_CONTROLS:
+                    got |= self._controls(m.time_usec, m.controls, m.mode)
+                elif mid == mavlink.MAVLINK_MSG_ID_COMMAND_LONG:
+                    self._command(m)
+                elif mid == mavlink.MAVLINK_MSG_ID_BAD_DATA:
+                    self.stats["bad_frames"] += 1
         return got
 
+    def _controls(self, time_usec: int, c, mode: int) -> bool:
+        """Apply HIL_ACTUATOR_CONTROLS if it answers the current sample (always in real-time mode)."""
+        if time_usec == self.plant.time_us or not self.lockstep:
+            self.controls = (c[0], c[1], c[2], c[3])
+            self.armed = bool(mode & _ARMED_FLAG)
+            return True
+        self.stats["stale_controls"] += 1
+        return False
+
+    def _disturb(self, m) -> int:
+        kind = int(m.param1) if not math.isnan(m.param1) else -1
+        if kind == DISTURB_WIND:
+            gust = 0.0 if math.isnan(m.param5) else m.param5
+            self.plant.set_wind((m.param2, m.param3, m.param4), gust)
+            return mavlink.MAV_RESULT_ACCEPTED
+        if kind == DISTURB_FAULT:
+            name = FAULT_IDS.get(int(m.param2) if not math.isnan(m.param2) else -1)
+            if name is None:
+                return mavlink.MAV_RESULT_DENIED
+            value = m.param3 if name.endswith("efficiency") else bool(m.param3 >= 0.5)
+            self.plant.set_fault(name, value)
+            return mavlink.MAV_RESULT_ACCEPTED
+        return mavlink.MAV_RESULT_DENIED
+
     def _command(self, m) -> None:
+        if m.command == SIM_DISTURB_CMD:
+            self._ack(m.command, self._disturb(m), m.get_srcSystem(), m.get_srcComponent())
+            return
         if m.command != SIM_CONTROL_CMD:
             self._ack(m.command, mavlink.MAV_RESULT_UNSUPPORTED, m.target_system, m.get_srcComponent(),
                       m.get_srcSystem())
@@ -285,7 +336,7 @@ class SimLink:
         elif action == SIM_PAUSE:
             self.paused = True
             self.steps_left = -1
-            self._send(self._truth_msg().pack(self.mav))
+            self._send_msg(self._truth_msg())
             self._ack(m.command, mavlink.MAV_RESULT_ACCEPTED, *src)
         elif action == SIM_STEP:
             n = int(m.param2) if not math.isnan(m.param2) else 1
@@ -306,7 +357,7 @@ class SimLink:
     def _finish_steps(self) -> None:
         self.paused = True
         self.steps_left = -1
-        self._send(self._truth_msg().pack(self.mav))
+        self._send_msg(self._truth_msg())
         if self.pending_ack:
             cmd, sysid, compid = self.pending_ack
             self.pending_ack = None
@@ -314,8 +365,8 @@ class SimLink:
 
     def _ack(self, command, result, target_system, target_component, *_):
         t_ms = self.plant.time_us // 1000
-        self._send(mavlink.MAVLink_command_ack_message(
-            command, result, 0, min(t_ms, 2**31 - 1), target_system, target_component).pack(self.mav))
+        self._send_msg(mavlink.MAVLink_command_ack_message(
+            command, result, 0, min(t_ms, 2**31 - 1), target_system, target_component))
 
     def _restart_pacing(self) -> None:
         self.wall0 = time.monotonic()
@@ -383,7 +434,7 @@ class SimLink:
                         continue
             if cycle_bytes is None:
                 cycle_bytes = self._pack_cycle()
-            self._send(cycle_bytes)
+            self._send_cycle(cycle_bytes)
             # Lockstep: wait for the controls answering this sample.
             if lockstep:
                 sent = time.monotonic()
@@ -398,7 +449,7 @@ class SimLink:
                     else:
                         self._check_peer("waiting for HIL_ACTUATOR_CONTROLS")
                     if now - sent >= RESEND_S:
-                        self._send(cycle_bytes)
+                        self._send_cycle(cycle_bytes)
                         self.stats["resends"] += 1
                         sent = now
             else:
@@ -431,6 +482,35 @@ class SimLink:
 
 STATE_LOG_COLUMNS = (["t_us", "x", "y", "z", "vx", "vy", "vz", "qw", "qx", "qy", "qz", "p", "q", "r",
                       "w1", "w2", "w3", "w4", "on_ground", "u1", "u2", "u3", "u4", "armed"])
+
+
+# -- plant readings -> MAVLink field values (the one place the wire's units are chosen) --------
+def hil_sensor_fields(s) -> tuple:
+    """HIL_SENSOR arguments, in pymavlink's order, from a SensorReading."""
+    ax, ay, az = s.accel_frd_m_s2
+    gx, gy, gz = s.gyro_frd_rad_s
+    mx, my, mz = s.mag_frd_gauss
+    return (s.time_us, ax, ay, az, gx, gy, gz, mx, my, mz, s.abs_pressure_hpa, 0.0, s.pressure_alt_m,
+            s.temperature_c, s.fields_updated, 0)
+
+
+def hil_gps_fields(g) -> tuple:
+    """HIL_GPS arguments from a GpsReading: degE7, mm, cm, cm/s, cdeg."""
+    vn, ve, vd = g.vel_ned_m_s
+    vel = math.sqrt(vn * vn + ve * ve)
+    cog = (math.degrees(math.atan2(ve, vn)) % 360.0) if vel > 0.05 else 0.0
+    return (g.time_us, g.fix_type, int(round(g.lat_deg * 1e7)), int(round(g.lon_deg * 1e7)),
+            int(round(g.alt_amsl_m * 1000.0)), _u16(g.eph_m * 100.0), _u16(g.epv_m * 100.0),
+            _u16(vel * 100.0), _i16(vn * 100.0), _i16(ve * 100.0), _i16(vd * 100.0),
+            _u16(cog * 100.0), g.satellites, 0, 0)
+
+
+def battery_fields(b) -> tuple:
+    """BATTERY_STATUS arguments from a BatteryReading (the sim's power module): mV, cA, mAh, %."""
+    cells = [65535] * 10
+    cells[0] = min(65534, int(round(b.voltage_v * 1000.0)))
+    return (0, mavlink.MAV_BATTERY_FUNCTION_ALL, mavlink.MAV_BATTERY_TYPE_LIPO, 2500, cells,
+            int(round(b.current_a * 100.0)), int(round(b.consumed_mah)), -1, int(round(b.remaining * 100.0)))
 
 
 def _u16(v: float) -> int:

@@ -95,6 +95,7 @@ class Plant:
         self._g = cfg.gravity_m_s2
         self._ground = cfg.ground and af.effects.ground
         self._efficiency = [1.0, 1.0, 1.0, 1.0]
+        self._torque = (0.0, 0.0, 0.0)
         self._build_model()
         self._wind = Wind(cfg.wind_ned_m_s, cfg.gust_std_m_s, cfg.gust_tau_s, NormalStream(cfg.seed, "wind"))
         self._imu = Imu(af.sensors.accel, af.sensors.gyro, cfg.seed, cfg.noise)
@@ -106,6 +107,7 @@ class Plant:
         self._w_cmd = (0.0, 0.0, 0.0, 0.0)
         self.time_us = 0
         self._x = rest_state(cfg.initial_pos_ned_m, cfg.initial_yaw_rad)
+        self._i_arm = [0.0, 0.0, 0.0, 0.0]  # DC motor model: armature currents (A)
         self._on_ground = False
         self._contact()
         self._mag_value = (0.0, 0.0, 0.0)
@@ -113,8 +115,9 @@ class Plant:
 
     # -- configuration -----------------------------------------------------
     def _build_model(self) -> None:
-        self.model = Model(self.airframe, self._g, tuple(self._efficiency))
+        self.model = Model(self.airframe, self._g, tuple(self._efficiency), self._torque)
         self._rk4 = make_rk4(self.model)
+        self._dc = self.model.dc is not None
         self._kq = self.model.kq
 
     def _contact(self) -> None:
@@ -134,6 +137,8 @@ class Plant:
         x[QW:QZ + 1] = [v / n for v in x[QW:QZ + 1]]
         x[W1:] = [min(max(v, 0.0), self.model.omega_max_rad_s) for v in x[W1:]]
         self._x = x
+        if self._dc:  # the currents that carry the rotors' load at these speeds
+            self._i_arm = [self.model.dc.steady_current(w, k) for w, k in zip(x[W1:], self.model.kq)]
         self._contact()
 
     def set_wind(self, wind_ned_m_s, gust_std_m_s: float = 0.0) -> None:
@@ -154,6 +159,24 @@ class Plant:
                 return
             raise ValueError(f"fault {name}: motor 1..4 and efficiency in [0, 1] (got {value!r})")
         raise ValueError(f"unknown fault {name!r}; known: {', '.join(FAULTS)}")
+
+    def set_external_torque(self, torque_frd_nm) -> None:
+        """A constant external torque on the body (FRD, N m): a disturbance such as a centre-of-gravity
+        offset. (0, 0, 0) removes it."""
+        t = tuple(float(v) for v in torque_frd_nm)
+        if len(t) != 3 or not all(math.isfinite(v) for v in t):
+            raise ValueError(f"external torque must be 3 finite numbers (N m), got {torque_frd_nm!r}")
+        self._torque = t
+        self._build_model()
+
+    @property
+    def external_torque_nm(self) -> tuple:
+        return self._torque
+
+    @property
+    def motor_current_a(self) -> tuple:
+        """DC motor model: the armature currents (A); zeros with the lag model."""
+        return tuple(self._i_arm)
 
     @property
     def faults(self) -> dict:
@@ -203,7 +226,10 @@ class Plant:
 
     def _physics_step(self, h: float) -> None:
         wind = self._wind.step(h)
-        x = self._rk4(self._x, self._w_cmd, h, wind)
+        if self._dc:
+            x = self._rk4(self._x, self._w_cmd, h, wind, self._i_arm)
+        else:
+            x = self._rk4(self._x, self._w_cmd, h, wind)
         if self._ground and x[PZ] >= 0.0:
             x, self._on_ground = ground_contact(x)
         else:

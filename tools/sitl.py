@@ -41,6 +41,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--slow-start", action="store_true", help="model a realistic PX4-like start (GPS, EKF)")
     p.add_argument("--peer-timeout", type=float, default=1.0, help="wall seconds before a silent peer is lost")
     p.add_argument("--truth", action="store_true", help="DEBUG: fly on ground truth instead of the estimator")
+    p.add_argument("--gcs-link", default=None, metavar="SPEC",
+                   help="emulate a telemetry radio on the GCS link, e.g. 'baud=57600,loss=0.1,burst=3,latency=80ms,"
+                        "jitter=20ms' or 'sik' (fcu/mavlink/README.md)")
+    p.add_argument("--api-link", default=None, metavar="SPEC", help="the same for the API link (14540+N)")
+    p.add_argument("--gcs-serial", type=int, default=None, metavar="BAUD",
+                   help="the GCS link over a virtual serial port at BAUD (a radio at that rate); prints the device")
+    p.add_argument("--signing-key", default=None, metavar="KEY",
+                   help="MAVLink 2 signing on from the start: 64 hex digits or a passphrase")
 
 
 def _parse_set(items) -> dict:
@@ -68,7 +76,8 @@ def spec_from_args(args) -> VehicleSpec:
                         params_file=args.params, param_set=params, mavlink=list(args.mavlink),
                         realtime=args.realtime, noise=not args.no_noise, wind_ned_m_s=wind,
                         gust_std_m_s=args.gust_std, truth=args.truth, peer_timeout_s=args.peer_timeout,
-                        gps_fix_delay_s=8.0 if args.slow_start else 0.0)
+                        gps_fix_delay_s=8.0 if args.slow_start else 0.0, gcs_link_spec=args.gcs_link,
+                        api_link_spec=args.api_link, gcs_serial_baud=args.gcs_serial, signing_key=args.signing_key)
 
 
 def print_connect_info(v) -> None:
@@ -76,7 +85,16 @@ def print_connect_info(v) -> None:
     print(f"fcuemu: vehicle sysid {v.sysid} ({v.spec.airframe}) ready, instance {i}, "
           f"{'lockstep' if not v.spec.realtime else 'real time'} at speed {v.spec.speed:g}", flush=True)
     print(f"  mavsdk:  udpin://0.0.0.0:{14540 + i}   (the vehicle sends to 127.0.0.1:{14540 + i})")
-    print("  gcs:     gcs status               (listens on udpin:0.0.0.0:14550)")
+    if v.gcs_device:
+        baud = v.spec.gcs_serial_baud
+        print(f"  gcs:     gcs --connect {v.gcs_device}:{baud} status   (serial; mavsdk: serial://{v.gcs_device}:{baud},"
+              f" MAVProxy: --master {v.gcs_device} --baudrate {baud})")
+    elif v.spec.gcs_link:
+        print("  gcs:     gcs status               (listens on udpin:0.0.0.0:14550)")
+    for name in ("api", "gcs"):
+        link = v.fcu_ready["links"].get(name)
+        if link and ";" in link["url"]:
+            print(f"  {name} link emulated: {link['url'].split(';', 1)[1]}")
     for name, link in v.fcu_ready["links"].items():
         if name.startswith("extra"):
             print(f"  extra:   {link['url']}")
@@ -102,6 +120,13 @@ def print_summary(group: ProcessGroup, wall_s: float) -> None:
 
 def run(args) -> int:
     spec = spec_from_args(args)
+    if args.scenario:
+        from .scenario.sitl import fly
+
+        if "--instance" not in sys.argv:
+            spec.instance = "auto"  # a scenario needs no fixed ports: never collide with a running vehicle
+        return fly(spec, args.scenario, seed_given="--seed" in sys.argv, airframe_given="--airframe" in sys.argv,
+                   duration_s=args.duration)
     stopping = []
     signal.signal(signal.SIGTERM, lambda *_: stopping.append("SIGTERM"))
     wall0 = time.monotonic()
@@ -114,10 +139,6 @@ def run(args) -> int:
             print(f"fcuemu sitl: {e}", file=sys.stderr)
             return EXIT_CHILD_DIED
         print_connect_info(v)
-        if args.scenario:
-            from .scenario.sitl import fly_scenario
-
-            return fly_scenario(v, args.scenario)
         while not stopping:
             name = group.wait_any_exit(0.2)
             if name is None:

@@ -42,6 +42,16 @@ class VehicleSpec:
     gcs_link: bool = True
     gps_fix_delay_s: float = 0.0
     physics_dt_us: int = 4000
+    # Lockstep is strictly serial, and a wake-up across cores costs more here than the overlap it
+    # buys (tools/bench, BENCHMARKS.md): pin the vehicle's processes to one core, chosen by
+    # instance so that parallel vehicles spread over the cores. None = let the OS schedule.
+    pin_cpu: bool = True
+    # The communication link (fcu/mavlink/README.md): radio emulation specs, a serial GCS link, signing.
+    gcs_link_spec: str | None = None  # e.g. "baud=57600,loss=0.1"
+    api_link_spec: str | None = None
+    gcs_serial_baud: int | None = None  # the GCS link over a vserial pair at this baud (radio emulation: sik)
+    signing_key: str | None = None
+    signing_file: str | None = None
 
 
 def fcu_defaults_file(spec: VehicleSpec, directory: str) -> str:
@@ -59,9 +69,10 @@ def _py(program: str) -> list[str]:
 
 
 def sim_argv(spec: VehicleSpec, hil: str | None) -> list[str]:
+    # `--opt=VALUE` for lists: "-1.5,0,0" as a separate argument reads as an option to argparse.
     a = _py("sim") + ["--airframe", spec.airframe, "--instance", str(spec.instance), "--seed", str(spec.seed),
-                      "--speed", repr(spec.speed), "--home", ",".join(repr(v) for v in spec.home),
-                      "--peer-timeout", repr(spec.peer_timeout_s), "--wind", ",".join(repr(v) for v in spec.wind_ned_m_s),
+                      "--speed", repr(spec.speed), "--home=" + ",".join(repr(v) for v in spec.home),
+                      "--peer-timeout", repr(spec.peer_timeout_s), "--wind=" + ",".join(repr(v) for v in spec.wind_ned_m_s),
                       "--gust-std", repr(spec.gust_std_m_s), "--gps-fix-delay", repr(spec.gps_fix_delay_s),
                       "--physics-dt-us", str(spec.physics_dt_us)]
     if hil:
@@ -101,6 +112,15 @@ def fcu_argv(spec: VehicleSpec, instance: int, hil: str, defaults: str) -> list[
         a.append("--no-api-link")
     if not spec.gcs_link:
         a.append("--no-gcs-link")
+    a += ["--seed", str(spec.seed)]
+    if spec.gcs_link_spec:
+        a += ["--gcs-link", spec.gcs_link_spec]
+    if spec.api_link_spec:
+        a += ["--api-link", spec.api_link_spec]
+    if spec.signing_key:
+        a += ["--signing-key", spec.signing_key]
+    if spec.signing_file:
+        a += ["--signing-file", spec.signing_file]
     return a
 
 
@@ -113,9 +133,26 @@ class RunningVehicle:
     sim_ready: dict
     fcu_ready: dict
     tmpdir: str
+    gcs_device: str | None = None  # with gcs_serial_baud: the ground station's end of the serial pair
 
     def link_port(self, name: str) -> int | None:
         return self.fcu_ready["links"].get(name, {}).get("port")
+
+
+def pin_to_one_cpu(group: ProcessGroup, instance: int) -> None:
+    """Put every process of this vehicle on the same allowed core (instance modulo their count)."""
+    try:
+        cpus = sorted(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return
+    if len(cpus) < 2:
+        return
+    cpu = cpus[instance % len(cpus)]
+    for child in group.children.values():
+        try:
+            os.sched_setaffinity(child.pid, {cpu})
+        except OSError:
+            pass  # gone already, or not allowed: scheduling stays the OS's
 
 
 def start_vehicle(spec: VehicleSpec, group: ProcessGroup | None = None, ready_timeout_s: float = 30.0) -> RunningVehicle:
@@ -136,13 +173,24 @@ def start_vehicle(spec: VehicleSpec, group: ProcessGroup | None = None, ready_ti
             fcu_hil_serial = f"serial:{vs['b']}:{spec.baud}"
         elif spec.link != "udp":
             raise LaunchError(f"unknown link {spec.link!r} (udp or serial)")
+        gcs_pair = None
+        if spec.gcs_serial_baud:
+            # The wire only (unthrottled): the fcu's link emulation is the radio, in vehicle time.
+            group.spawn("vserial-gcs", _py("vserial") + ["--baud", str(spec.gcs_serial_baud), "--rate-scale", "0"])
+            gcs_pair = group.wait_ready("vserial-gcs", ready_timeout_s)
         group.spawn("sim", sim_argv(spec, sim_hil))
         sim = group.wait_ready("sim", ready_timeout_s)
         instance = int(sim["instance"])
         hil = fcu_hil_serial or f"udpout:127.0.0.1:{sim['port']}"
-        group.spawn("fcu", fcu_argv(spec, instance, hil, defaults))
+        argv = fcu_argv(spec, instance, hil, defaults)
+        if gcs_pair is not None:
+            argv += ["--gcs-url", f"serial:{gcs_pair['b']}:{spec.gcs_serial_baud}"]
+            if not spec.gcs_link_spec:  # a telemetry radio at the line's rate, reporting RADIO_STATUS
+                argv += ["--gcs-link", f"baud={spec.gcs_serial_baud},radio=1"]
+        group.spawn("fcu", argv)
         fcu = group.wait_ready("fcu", ready_timeout_s)
-        return RunningVehicle(group, spec, instance, fcu["sysid"], sim, fcu, tmpdir)
+        return RunningVehicle(group, spec, instance, fcu["sysid"], sim, fcu, tmpdir,
+                              gcs_pair["a"] if gcs_pair else None)
     except BaseException:
         group.stop()
         raise

@@ -41,7 +41,10 @@ class LandDetector:
                 self.maybe_since_us = None
             return self.landed
         rot_max = math.radians(p["LNDMC_ROT_MAX"])
-        quiet = (abs(vd) < p["LNDMC_Z_VEL_MAX"] and math.hypot(vn, ve) < p["LNDMC_XY_VEL_MAX"]
+        # Without a horizontal position fix the horizontal velocity is dead reckoning: as PX4 does,
+        # judge landing on the vertical axis and the rotation alone then.
+        xy_quiet = math.hypot(vn, ve) < p["LNDMC_XY_VEL_MAX"] if est.local_valid else True
+        quiet = (abs(vd) < p["LNDMC_Z_VEL_MAX"] and xy_quiet
                  and all(abs(w) < rot_max for w in est.rates_frd_rad_s))
         if quiet and thrust < low_thrust:
             if self.maybe_since_us is None:

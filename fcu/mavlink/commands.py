@@ -15,6 +15,9 @@ from .dialect import mavlink as m
 
 FORCE_MAGIC = 21196
 SIM_CONTROL_CMD = 31010  # MAV_CMD_USER_1: time control, relayed to the sim (see sim/link.py)
+SIM_DISTURB_CMD = 31011  # MAV_CMD_USER_2: wind / faults, relayed to the sim
+SIM_COMMANDS = (SIM_CONTROL_CMD, SIM_DISTURB_CMD)
+LINK_CONTROL_CMD = 31012  # MAV_CMD_USER_3: an emulated link down / up / its knobs (fcu-local, see vehicle.py)
 
 
 def _nan(x: float) -> bool:
@@ -88,13 +91,44 @@ def cmd_mission_start(v, c, t_us):
 
 
 def cmd_change_speed(v, c, t_us):
+    kind = 1 if _nan(c.param1) else int(c.param1)
     speed = c.param2
     if _nan(speed) or speed == -1:
         return OK
+    if kind not in (0, 1):  # 2 / 3: climb / descent speed
+        return denied(f"DO_CHANGE_SPEED: speed type {kind} not supported (0 airspeed, 1 ground speed)")
     if speed <= 0:
         return denied("DO_CHANGE_SPEED: speed must be positive")
     v.fw.set_cruise_speed(float(speed))
     return OK
+
+
+def cmd_set_mission_current(v, c, t_us):
+    ms = v.fw.mission
+    seq = 0 if _nan(c.param1) else int(c.param1)
+    if not ms.items:
+        return denied("Set mission current denied: no mission uploaded")
+    if not 0 <= seq < len(ms.items):
+        return denied(f"Set mission current denied: item {seq} outside the mission of {len(ms.items)} items")
+    ms.set_current(seq)
+    return OK
+
+
+def cmd_pause_continue(v, c, t_us):
+    fw = v.fw
+    if c.param1 < 0.5:  # pause: hold where we are
+        if fw.commander.mode.name == "AUTO.LOITER":
+            return OK
+        return fw.commander.request_mode("AUTO.LOITER", t_us)
+    if fw.commander.mode.name == "AUTO.MISSION":
+        return OK
+    if not fw.mission.items:
+        return rejected("Continue denied: no mission to continue")
+    return fw.commander.request_mode("AUTO.MISSION", t_us)
+
+
+def cmd_loiter_unlimited(v, c, t_us):
+    return v.fw.commander.request_mode("AUTO.LOITER", t_us)
 
 
 def cmd_set_home(v, c, t_us):
@@ -126,6 +160,11 @@ def cmd_get_home(v, c, t_us, ep, src):
     return v.request_message(m.MAVLINK_MSG_ID_HOME_POSITION, ep, src, c)
 
 
+def cmd_get_message_interval(v, c, t_us, ep, src):
+    msg_id = -1 if _nan(c.param1) else int(c.param1)
+    return v.get_message_interval(ep, msg_id)
+
+
 def cmd_set_message_interval(v, c, t_us, ep, src):
     msg_id = -1 if _nan(c.param1) else int(c.param1)
     interval = -1.0 if _nan(c.param2) else c.param2
@@ -137,6 +176,10 @@ def cmd_flight_termination(v, c, t_us):
         fw = v.fw
         fw.commander.trigger_failsafe("flight termination commanded", "terminate", t_us)
     return OK
+
+
+def cmd_link_control(v, c, t_us, ep, src):
+    return v.link_control(c)
 
 
 # MAV_CMD -> handler(v, command, t_us) ; the second table gets the endpoint and source too.
@@ -151,10 +194,15 @@ HANDLERS = {
     m.MAV_CMD_DO_CHANGE_SPEED: cmd_change_speed,
     m.MAV_CMD_DO_SET_HOME: cmd_set_home,
     m.MAV_CMD_DO_FLIGHTTERMINATION: cmd_flight_termination,
+    m.MAV_CMD_DO_SET_MISSION_CURRENT: cmd_set_mission_current,
+    m.MAV_CMD_DO_PAUSE_CONTINUE: cmd_pause_continue,
+    m.MAV_CMD_NAV_LOITER_UNLIM: cmd_loiter_unlimited,
 }
 REPLY_HANDLERS = {
     m.MAV_CMD_REQUEST_MESSAGE: cmd_request_message,
     m.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: cmd_request_autopilot_capabilities,
     m.MAV_CMD_GET_HOME_POSITION: cmd_get_home,
     m.MAV_CMD_SET_MESSAGE_INTERVAL: cmd_set_message_interval,
+    m.MAV_CMD_GET_MESSAGE_INTERVAL: cmd_get_message_interval,
+    LINK_CONTROL_CMD: cmd_link_control,
 }

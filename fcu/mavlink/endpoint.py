@@ -1,7 +1,21 @@
-"""A MAVLink endpoint: one transport plus one pymavlink codec (sequence numbers, parser, signing).
+"""A MAVLink endpoint: one transport plus one pymavlink codec (sequence numbers, framing, signing).
 
-Malformed input never raises: bad frames (CRC, truncated, unknown id) are
-counted in `stats.rx_bad` and dropped, the rest of the buffer is still parsed.
+All framing is pymavlink's (`MAVLink.parse_char`). One weakness of it we correct without
+framing anything ourselves: when a candidate frame fails (bad CRC, unknown id, bad flags),
+pymavlink discards the whole length its header announced, which can swallow a valid frame
+hidden inside (garbage containing a start byte and a large length, a truncated frame). We
+hand the bytes after the false start byte back to pymavlink to scan again, so nothing valid
+is lost. On datagram links (UDP), where MAVLink never splits a frame across datagrams, bytes
+still waiting at the end of a read are garbage and are scanned again at once; on streams
+(serial, TCP) they wait for the next read. Malformed input never raises: each stretch of
+bytes that was not part of a valid frame counts once in `stats.rx_bad` (its size in
+`stats.rx_bad_bytes`), when the next valid frame ends it. A well-formed frame that signing
+rejects (unsigned where a signature is required, a bad signature, a replay) is not garbage:
+it counts in `stats.rx_rejected` and is not scanned again.
+
+`Endpoint.open` takes a URL with an optional link spec after a semicolon,
+``udpin:0.0.0.0:14560;loss=0.2,latency=80ms`` (see linkemu.py); the spec is kept in
+`link_spec` for the VehicleInterface, which puts the link under emulation.
 """
 
 from __future__ import annotations
@@ -9,16 +23,41 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from .dialect import mavlink
+from .linkemu import parse_link_spec, split_url
 from .transport import open_transport
+
+_DATAGRAM_KINDS = ("udpin", "udpout")
 
 
 @dataclass(slots=True)
 class LinkStats:
     rx_msgs: int = 0
     rx_bad: int = 0
+    rx_bad_bytes: int = 0
     rx_bytes: int = 0
     tx_msgs: int = 0
     tx_bytes: int = 0
+    rx_rejected: int = 0  # well-formed frames refused by signing
+
+
+def _valid_frame_in(data: bytes) -> bool:
+    """True if a complete, valid frame of a known message starts at some start byte in `data`.
+
+    Each candidate start is handed to a fresh pymavlink parser, which must return a good
+    message first (the framing stays pymavlink's; we only choose where it begins).
+    """
+    k = 0
+    while True:
+        a, b = data.find(b"\xfd", k), data.find(b"\xfe", k)
+        k = min(a, b) if a >= 0 and b >= 0 else max(a, b)
+        if k < 0 or len(data) - k < mavlink.HEADER_LEN_V1 + 2:
+            return False
+        scratch = mavlink.MAVLink(None)
+        scratch.robust_parsing = True
+        m = scratch.parse_char(data[k:])
+        if m is not None and m.get_type() != "BAD_DATA" and not isinstance(m, mavlink.MAVLink_unknown):
+            return True
+        k += 1
 
 
 class Endpoint:
@@ -31,10 +70,17 @@ class Endpoint:
         self.mav.robust_parsing = True
         self.stats = LinkStats()
         self.tlog = tlog  # callable(bytes) that records every frame, or None
+        self.datagram = getattr(transport, "kind", "") in _DATAGRAM_KINDS
+        self._bad_run = 0  # bytes of the current stretch of garbage, not yet counted
+        self.link_spec = None  # linkemu.LinkSpec from `URL;spec`, or None
 
     @classmethod
     def open(cls, name: str, url: str, sysid: int, compid: int = 1, tlog=None) -> "Endpoint":
-        return cls(name, open_transport(url), sysid, compid, tlog)
+        base, spec_text = split_url(url)
+        spec = parse_link_spec(spec_text)  # before opening: a bad spec leaves nothing open
+        ep = cls(name, open_transport(base), sysid, compid, tlog)
+        ep.link_spec = spec
+        return ep
 
     @property
     def port(self):
@@ -49,26 +95,65 @@ class Endpoint:
         if not data:
             return []
         self.stats.rx_bytes += len(data)
-        try:
-            msgs = self.mav.parse_buffer(data) or []
-        except mavlink.MAVError:
-            # robust_parsing makes pymavlink return bad-data messages instead of raising;
-            # anything that still escapes is one more bad frame, never a crash.
-            self.stats.rx_bad += 1
-            return []
+        return self.parse(data)
+
+    def _rescan(self, skipped: bytes) -> None:
+        """Give pymavlink back the bytes it skipped after a false start byte, ahead of the rest."""
+        mav = self.mav
+        mav.buf = bytearray(skipped) + mav.buf[mav.buf_index:]
+        mav.buf_index = 0
+        mav.expected_length = mavlink.HEADER_LEN_V1 + 2
+
+    def parse(self, data: bytes) -> list:
+        """Bytes -> valid messages, by pymavlink's parser, rescanning after anything invalid."""
+        mav = self.mav
         good = []
-        for m in msgs:
-            if m.get_type() == "BAD_DATA":
-                self.stats.rx_bad += 1
-                continue
-            good.append(m)
-            if self.tlog is not None:
-                self.tlog(m.get_msgbuf())
+        m = mav.parse_char(data)
+        while True:
+            while m is not None:
+                if m.get_type() == "BAD_DATA":
+                    raw = bytes(m.data)
+                    if m.reason == "Bad prefix":
+                        self._bad_run += len(raw)
+                    elif m.reason == "Invalid signature":
+                        self.stats.rx_rejected += 1  # a whole, well-formed frame that signing refused
+                    else:
+                        self._bad_run += 1  # only the false start byte; the rest is looked at again
+                        self._rescan(raw[1:])
+                elif isinstance(m, mavlink.MAVLink_unknown):
+                    # An id we do not know: its CRC cannot be checked, so it is no evidence of a frame.
+                    self._bad_run += 1
+                    self._rescan(bytes(m.get_msgbuf())[1:])
+                else:
+                    if self._bad_run:
+                        self.stats.rx_bad += 1
+                        self.stats.rx_bad_bytes += self._bad_run
+                        self._bad_run = 0
+                    good.append(m)
+                    if self.tlog is not None:
+                        self.tlog(m.get_msgbuf())
+                m = mav.parse_char(b"")
+            if mav.buf_len() == 0:
+                break
+            rest = bytes(mav.buf[mav.buf_index:])
+            # Bytes wait for the rest of a frame. A datagram never ends inside a frame, so there
+            # they are garbage; on a stream they are garbage if a valid frame starts after the
+            # waiting start byte (asked of a scratch pymavlink parser), else they wait.
+            if not self.datagram and not _valid_frame_in(rest[1:]):
+                break
+            mav.buf, mav.buf_index = bytearray(), 0
+            mav.expected_length = mavlink.HEADER_LEN_V1 + 2
+            self._bad_run += 1
+            if len(rest) < 2:
+                break
+            m = mav.parse_char(rest[1:])
         self.stats.rx_msgs += len(good)
         return good
 
     def send(self, msg) -> None:
-        buf = msg.pack(self.mav)
+        mav = self.mav
+        buf = msg.pack(mav)
+        mav.seq = (mav.seq + 1) & 0xFF  # pack() uses the sequence number, only mav.send() advances it
         self.transport.send(buf)
         self.stats.tx_msgs += 1
         self.stats.tx_bytes += len(buf)

@@ -11,6 +11,7 @@ bare ``/dev/...:BAUD``.
 from __future__ import annotations
 
 import errno
+import select
 import socket
 import time
 
@@ -134,7 +135,12 @@ class UdpIn:
 
 
 class TcpIn:
-    """A TCP server: any number of clients, each gets every frame."""
+    """A TCP server: any number of clients, each gets every frame.
+
+    `fileno()` is an epoll descriptor watching the listening socket and every client,
+    so a caller that polls one descriptor per transport wakes for new clients and for
+    what any client sends alike.
+    """
 
     kind = "tcpin"
 
@@ -147,9 +153,21 @@ class TcpIn:
         self.port = self.listener.getsockname()[1]
         self.conns: list[socket.socket] = []
         self.description = f"tcpin:{host}:{self.port}"
+        self._epoll = select.epoll() if hasattr(select, "epoll") else None
+        if self._epoll is not None:
+            self._epoll.register(self.listener.fileno(), select.EPOLLIN)
 
     def fileno(self) -> int:
-        return self.listener.fileno()
+        return self._epoll.fileno() if self._epoll is not None else self.listener.fileno()
+
+    def _drop(self, conn) -> None:
+        self.conns.remove(conn)
+        if self._epoll is not None:
+            try:
+                self._epoll.unregister(conn.fileno())
+            except (OSError, ValueError):
+                pass
+        conn.close()
 
     def extra_filenos(self) -> list[int]:
         return [c.fileno() for c in self.conns]
@@ -163,6 +181,8 @@ class TcpIn:
             conn.setblocking(False)
             conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
             self.conns.append(conn)
+            if self._epoll is not None:
+                self._epoll.register(conn.fileno(), select.EPOLLIN)
         chunks = []
         for conn in list(self.conns):
             while True:
@@ -173,8 +193,7 @@ class TcpIn:
                 except OSError:
                     data = b""
                 if not data:
-                    self.conns.remove(conn)
-                    conn.close()
+                    self._drop(conn)
                     break
                 chunks.append(data)
         return b"".join(chunks)
@@ -186,13 +205,14 @@ class TcpIn:
             except (BlockingIOError, InterruptedError):
                 pass  # a slow client loses frames rather than stalling the firmware
             except OSError:
-                self.conns.remove(conn)
-                conn.close()
+                self._drop(conn)
 
     def close(self) -> None:
         for conn in self.conns:
             conn.close()
         self.listener.close()
+        if self._epoll is not None:
+            self._epoll.close()
 
 
 class Serial:
@@ -245,8 +265,6 @@ class Serial:
                 n = os.write(self._fd, view)
             except BlockingIOError:
                 # A serial line is a byte stream: wait for room rather than tear a frame.
-                import select
-
                 select.select([], [self._fd], [], 0.05)
                 continue
             except OSError as e:

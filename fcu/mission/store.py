@@ -15,9 +15,27 @@ NAV_LOITER_TIME = 19
 NAV_RETURN_TO_LAUNCH = 20
 NAV_LAND = 21
 NAV_TAKEOFF = 22
+NAV_DELAY = 93
 DO_CHANGE_SPEED = 178
-SUPPORTED = {NAV_WAYPOINT, NAV_LOITER_TIME, NAV_RETURN_TO_LAUNCH, NAV_LAND, NAV_TAKEOFF, DO_CHANGE_SPEED}
-NAV_COMMANDS = {NAV_WAYPOINT, NAV_LOITER_TIME, NAV_RETURN_TO_LAUNCH, NAV_LAND, NAV_TAKEOFF}
+# Payload items a PX4 mission may carry (camera, gimbal): accepted and stored so a plan
+# round-trips, skipped in flight (this vehicle has no payload). MAVSDK adds them for
+# MissionItem.camera_action / gimbal_*.
+DO_SET_CAM_TRIGG_DIST = 206
+DO_MOUNT_CONTROL = 205
+DO_GIMBAL_MANAGER_PITCHYAW = 1000
+DO_GIMBAL_MANAGER_CONFIGURE = 1001
+IMAGE_START_CAPTURE = 2000
+IMAGE_STOP_CAPTURE = 2001
+VIDEO_START_CAPTURE = 2500
+VIDEO_STOP_CAPTURE = 2501
+PAYLOAD_COMMANDS = {DO_SET_CAM_TRIGG_DIST, DO_MOUNT_CONTROL, DO_GIMBAL_MANAGER_PITCHYAW, DO_GIMBAL_MANAGER_CONFIGURE,
+                    IMAGE_START_CAPTURE, IMAGE_STOP_CAPTURE, VIDEO_START_CAPTURE, VIDEO_STOP_CAPTURE}
+# Positional items: a global frame and a position (lat/lon 0,0 = "here", as PX4).
+NAV_COMMANDS = {NAV_WAYPOINT, NAV_LOITER_TIME, NAV_LAND, NAV_TAKEOFF}
+# Items done at once when reached in the sequence (no position).
+IMMEDIATE_COMMANDS = {DO_CHANGE_SPEED} | PAYLOAD_COMMANDS
+SUPPORTED = NAV_COMMANDS | {NAV_RETURN_TO_LAUNCH, NAV_DELAY} | IMMEDIATE_COMMANDS
+MAX_ITEMS = 2000  # PX4's dataman mission capacity (DM_KEY_WAYPOINTS_OFFBOARD)
 
 # MAV_FRAME values.
 FRAME_GLOBAL = 0
@@ -69,19 +87,21 @@ class MissionError(ValueError):
 # MAV_MISSION_RESULT values used in validation.
 MISSION_UNSUPPORTED_FRAME = 2
 MISSION_UNSUPPORTED = 3
+MISSION_NO_SPACE = 4
 MISSION_INVALID_PARAM1 = 6
 MISSION_INVALID_PARAM2 = 7
 MISSION_INVALID_PARAM4 = 9
 MISSION_INVALID_PARAM5_X = 10
 MISSION_INVALID_PARAM6_Y = 11
 MISSION_INVALID_PARAM7 = 12
+MISSION_INVALID_SEQUENCE = 13
 
 
 def validate(item: MissionItem) -> None:
     """Raise MissionError for an item this firmware cannot fly."""
     if item.command not in SUPPORTED:
         raise MissionError(MISSION_UNSUPPORTED, f"item {item.seq}: command {item.command} not supported")
-    if item.command in NAV_COMMANDS and item.command != NAV_RETURN_TO_LAUNCH:
+    if item.command in NAV_COMMANDS:
         if item.frame not in GLOBAL_FRAMES | RELATIVE_FRAMES:
             raise MissionError(MISSION_UNSUPPORTED_FRAME, f"item {item.seq}: frame {item.frame} not supported")
         if not (-900000000 <= item.x <= 900000000):
@@ -97,6 +117,9 @@ def validate(item: MissionItem) -> None:
             raise MissionError(MISSION_INVALID_PARAM2, f"item {item.seq}: negative acceptance radius")
     if item.command == DO_CHANGE_SPEED and not (math.isfinite(item.param2) and item.param2 > 0 or item.param2 == -1):
         raise MissionError(MISSION_INVALID_PARAM2, f"item {item.seq}: speed {item.param2} invalid")
+    if item.command == NAV_DELAY and not (math.isfinite(item.param1) and item.param1 >= 0):
+        # param1 = -1 selects a time of day (params 2-4): a vehicle clock we do not model.
+        raise MissionError(MISSION_INVALID_PARAM1, f"item {item.seq}: NAV_DELAY needs a delay >= 0 s in param1")
 
 
 class MissionStore:
@@ -112,9 +135,11 @@ class MissionStore:
 
     def replace(self, items) -> None:
         items = tuple(items)
+        if len(items) > MAX_ITEMS:
+            raise MissionError(MISSION_NO_SPACE, f"{len(items)} items, at most {MAX_ITEMS} fit")
         for i, it in enumerate(items):
             if it.seq != i:
-                raise MissionError(MISSION_UNSUPPORTED, f"item at position {i} has seq {it.seq}")
+                raise MissionError(MISSION_INVALID_SEQUENCE, f"item at position {i} has seq {it.seq}")
             validate(it)
         self.items = items
         self.current = 0
@@ -126,8 +151,8 @@ class MissionStore:
 
     def set_current(self, seq: int) -> None:
         if not 0 <= seq < len(self.items):
-            raise MissionError(MISSION_UNSUPPORTED, f"seq {seq} outside mission of {len(self.items)} items")
+            raise MissionError(MISSION_INVALID_SEQUENCE, f"seq {seq} outside mission of {len(self.items)} items")
         self.current = seq
-        if self.state == STATE_COMPLETE:
+        if self.state in (STATE_COMPLETE, STATE_NO_MISSION):
             self.state = STATE_NOT_STARTED
         self.jumps += 1

@@ -59,8 +59,9 @@ class Approach:
 
     Speed rises at `accel_m_s2`, cruises at the largest speed whose horizontal and
     vertical components respect the limits, and falls so that it stops at the
-    target (v = sqrt(2 a d)). The position controller gets position + velocity
-    feed-forward, so it tracks without lag and without overshoot.
+    target (v = sqrt(2 a d)). The position controller gets position, velocity and
+    acceleration feed-forward (as PX4's trajectory generator gives it), so it tracks
+    without lag and without overshoot. `update` returns (pos, vel, acc).
     """
 
     def __init__(self, start, target, speed_xy_m_s, speed_up_m_s, speed_down_m_s, accel_m_s2):
@@ -95,10 +96,16 @@ class Approach:
         remaining = self.length - self.s
         if remaining <= 0.0:
             self.v = 0.0
-            return self.target, (0.0, 0.0, 0.0)
+            return self.target, _ZERO, _ZERO
         v_stop = math.sqrt(2.0 * self.accel * remaining)
+        v_old = self.v
         self.v = min(self.v + self.accel * dt, self.v_max, v_stop)
         self.s = min(self.length, self.s + self.v * dt)
+        if self.s >= self.length:
+            return self.target, _ZERO, _ZERO
+        a = (self.v - v_old) / dt if dt > 0 else 0.0
         pos = tuple(s0 + c * self.s for s0, c in zip(self.start, self.dir))
-        vel = tuple(c * self.v for c in self.dir) if self.s < self.length else (0.0, 0.0, 0.0)
-        return pos, vel
+        return pos, tuple(c * self.v for c in self.dir), tuple(c * a for c in self.dir)
+
+
+_ZERO = (0.0, 0.0, 0.0)

@@ -41,6 +41,6 @@ class Hold(Mode):
 
     def update(self, t_us: int, dt: float):
         if self.approach is not None:
-            pos, vel = self.approach.update(dt)
-            return TrajectorySetpoint(t_us, pos, vel, (NAN, NAN, NAN), self.yaw, NAN)
+            pos, vel, acc = self.approach.update(dt)
+            return TrajectorySetpoint(t_us, pos, vel, acc, self.yaw, NAN)
         return TrajectorySetpoint(t_us, self.target, (0.0, 0.0, 0.0), (NAN, NAN, NAN), self.yaw, NAN)

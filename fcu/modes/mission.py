@@ -27,6 +27,7 @@ class Mission(Mode):
         m.state = ms.STATE_ACTIVE
         self.version = m.version
         self.jumps = m.jumps
+        self.takeoff_for = None
         self.yaw = self.fw.estimate.yaw_rad
         self._start_item(t_us)
 
@@ -55,9 +56,11 @@ class Mission(Mode):
         self.hold_until_us = None
         self.approach = None
         self.phase = "fly"
-        while m.current < len(m.items) and m.items[m.current].command == ms.DO_CHANGE_SPEED:
+        while m.current < len(m.items) and m.items[m.current].command in ms.IMMEDIATE_COMMANDS:
             it = m.items[m.current]
-            fw.set_cruise_speed(it.param2 if it.param2 > 0 else None)
+            if it.command == ms.DO_CHANGE_SPEED:
+                fw.set_cruise_speed(it.param2 if it.param2 > 0 else None)
+            # Payload items (camera, gimbal): nothing to do on this vehicle.
             self._reached(m.current)
             m.current += 1
         if m.current >= len(m.items):
@@ -65,6 +68,23 @@ class Mission(Mode):
             return
         it = m.items[m.current]
         e = fw.estimate
+        if it.command == ms.NAV_DELAY:
+            self.target = e.pos_ned_m
+            self._leg(self.target)
+            self.phase = "hold"
+            self.hold_until_us = t_us + int(it.param1 * 1e6)
+            return
+        if (fw.commander.landed and it.command in (ms.NAV_WAYPOINT, ms.NAV_LOITER_TIME)
+                and self.takeoff_for != (m.version, m.current)):
+            # PX4: a mission started on the ground whose item is not a takeoff climbs
+            # vertically first, to max(MIS_TAKEOFF_ALT, the item's altitude).
+            self.takeoff_for = (m.version, m.current)
+            z = min(self._target_ned(it)[2], fw.home.pos_ned_m[2] - fw.params["MIS_TAKEOFF_ALT"])
+            self.target = (e.pos_ned_m[0], e.pos_ned_m[1], min(z, e.pos_ned_m[2]))
+            self._leg(self.target, fw.params["MPC_TKO_SPEED"])
+            self.phase = "takeoff"
+            fw.event(6, "Mission: taking off first")
+            return
         if it.command == ms.NAV_RETURN_TO_LAUNCH:
             home = fw.home.pos_ned_m
             z = min(e.pos_ned_m[2], home[2] - fw.params["RTL_RETURN_ALT"])
@@ -83,10 +103,11 @@ class Mission(Mode):
         self.target = target
         self._leg(target)
 
-    def _leg(self, target) -> None:
+    def _leg(self, target, up=None) -> None:
         fw = self.fw
         p = fw.params
-        up = p["MPC_TKO_SPEED"] if fw.mission.items[fw.mission.current].command == ms.NAV_TAKEOFF else p["MPC_Z_V_AUTO_UP"]
+        if up is None:
+            up = p["MPC_TKO_SPEED"] if fw.mission.items[fw.mission.current].command == ms.NAV_TAKEOFF else p["MPC_Z_V_AUTO_UP"]
         self.approach = Approach(fw.estimate.pos_ned_m, target, fw.cruise_speed_m_s(), up,
                                  p["MPC_Z_V_AUTO_DN"], p["MPC_ACC_HOR"])
         self.speed_version = fw.cruise_version
@@ -126,14 +147,18 @@ class Mission(Mode):
         if self.approach is not None and self.speed_version != fw.cruise_version:
             self.approach.set_speed_xy(fw.cruise_speed_m_s())
             self.speed_version = fw.cruise_version
-        pos, vel = self.approach.update(dt)
+        pos, vel, acc = self.approach.update(dt)
         it = m.items[m.current]
         e = fw.estimate
         land_speed = fw.params["MPC_LAND_SPEED"]
         if self.phase in ("land", "rtl-land"):
             return TrajectorySetpoint(t_us, (self.xy[0], self.xy[1], NAN), (0.0, 0.0, land_speed),
                                       (NAN, NAN, NAN), self.yaw, NAN)
-        if self.phase == "rtl-climb" and self.approach.done:
+        if self.phase == "takeoff" and self.approach.done:
+            if abs(e.pos_ned_m[2] - self.target[2]) <= ALT_ACCEPT_M:
+                self._start_item(t_us)
+                return self.update(t_us, 0.0) if self.phase != "done" else self.hold_here(t_us)
+        elif self.phase == "rtl-climb" and self.approach.done:
             home = fw.home.pos_ned_m
             self.phase = "rtl-return"
             self._leg((home[0], home[1], self.rtl_z))
@@ -161,7 +186,12 @@ class Mission(Mode):
         elif self.phase == "hold" and t_us >= self.hold_until_us:
             self._advance(t_us)
             return self.update(t_us, 0.0) if self.phase != "done" else self.hold_here(t_us)
-        return TrajectorySetpoint(t_us, pos, vel, (NAN, NAN, NAN), self.yaw, NAN)
+        return TrajectorySetpoint(t_us, pos, vel, acc, self.yaw, NAN)
+
+    @property
+    def landing(self) -> bool:
+        """Descending onto a NAV_LAND or a mission RTL point (EXTENDED_SYS_STATE: LANDING)."""
+        return self.phase in ("land", "rtl-land")
 
     def landed(self, t_us: int) -> None:
         """The land detector fired during a NAV_LAND / RTL item: the mission is complete."""

@@ -32,7 +32,7 @@ class Rtl(Mode):
 
     def update(self, t_us: int, dt: float):
         fw = self.fw
-        pos, vel = self.approach.update(dt)
+        pos, vel, acc = self.approach.update(dt)
         if self.approach.done:
             if self.phase == "climb":
                 self.phase = "return"
@@ -45,7 +45,7 @@ class Rtl(Mode):
             v = fw.params["MPC_LAND_SPEED"]
             return TrajectorySetpoint(t_us, (self.xy[0], self.xy[1], NAN), (0.0, 0.0, v), (NAN, NAN, NAN),
                                       self.yaw, NAN)
-        return TrajectorySetpoint(t_us, pos, vel, (NAN, NAN, NAN), self.yaw, NAN)
+        return TrajectorySetpoint(t_us, pos, vel, acc, self.yaw, NAN)
 
     @property
     def landing(self) -> bool:

@@ -35,8 +35,8 @@ class Takeoff(Mode):
         fw.event(6, f"Takeoff to {alt - fw.home.alt_amsl_m:.1f} m above home")
 
     def update(self, t_us: int, dt: float):
-        pos, vel = self.approach.update(dt)
+        pos, vel, acc = self.approach.update(dt)
         e = self.fw.estimate
         if self.approach.done and abs(e.pos_ned_m[2] - self.target[2]) < self.ACCEPT_M:
             self.fw.commander.takeoff_done(t_us)
-        return TrajectorySetpoint(t_us, pos, vel, (NAN, NAN, NAN), self.yaw, NAN)
+        return TrajectorySetpoint(t_us, pos, vel, acc, self.yaw, NAN)

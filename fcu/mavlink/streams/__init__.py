@@ -28,10 +28,21 @@ ONBOARD_RATES = {
     "ATTITUDE_QUATERNION": 50.0, "GLOBAL_POSITION_INT": 50.0, "LOCAL_POSITION_NED": 30.0,
     "HIGHRES_IMU": 50.0, "ALTITUDE": 10.0, "VFR_HUD": 10.0, "GPS_RAW_INT": 5.0, "SYSTEM_TIME": 1.0,
     "HOME_POSITION": 0.5, "BATTERY_STATUS": 0.5, "SERVO_OUTPUT_RAW": 10.0, "MISSION_CURRENT": 1.0,
+    "POSITION_TARGET_LOCAL_NED": 10.0, "ATTITUDE_TARGET": 10.0,
 }
 NORMAL_RATES = {
     "HEARTBEAT": 1.0, "SYS_STATUS": 1.0, "EXTENDED_SYS_STATE": 1.0, "ATTITUDE": 15.0,
     "ATTITUDE_QUATERNION": 10.0, "GLOBAL_POSITION_INT": 5.0, "LOCAL_POSITION_NED": 1.0, "ALTITUDE": 1.0,
     "VFR_HUD": 4.0, "GPS_RAW_INT": 1.0, "SYSTEM_TIME": 1.0, "HOME_POSITION": 0.5, "BATTERY_STATUS": 0.5,
-    "SERVO_OUTPUT_RAW": 1.0, "MISSION_CURRENT": 1.0,
+    "SERVO_OUTPUT_RAW": 1.0, "MISSION_CURRENT": 1.0, "POSITION_TARGET_LOCAL_NED": 1.0, "ATTITUDE_TARGET": 2.0,
 }
+# Every other stream module (e.g. ACTUATOR_OUTPUT_STATUS) is off by default and can be
+# switched on per link with SET_MESSAGE_INTERVAL or sent once with REQUEST_MESSAGE.
+
+# Bytes on the wire per frame of each stream (MAVLink 2: 10 header + payload + 2 CRC; a
+# signature adds SIGNATURE_BYTES). An upper bound: MAVLink 2 trims trailing zeros. Used
+# for PX4's bandwidth estimate in the per-link rate control (vehicle.py).
+FRAME_BYTES = {name: mavlink.mavlink_map[i].unpacker.size + 12 for name, i in MSG_IDS.items()}
+SIGNATURE_BYTES = 13
+# Streams whose rate the link's rate control never lowers (PX4's const_rate streams).
+CONST_RATE = frozenset({"HEARTBEAT"})

@@ -18,7 +18,9 @@ def health(fw, t_us: int) -> int:
     from ...commander.checks import baro, gps, imu, mag, sim_link
 
     h = CONTROL
-    if sim_link.check(fw, t_us) is None and imu.check(fw, t_us) is None:
+    # The IMU plausibility check assumes the vehicle at rest: it is a pre-arm check, not a
+    # health one, so in flight a fresh sample is all "healthy" asks.
+    if sim_link.check(fw, t_us) is None and (fw.commander.armed or imu.check(fw, t_us) is None):
         h |= GYRO | ACCEL
     if mag.check(fw, t_us) is None:
         h |= MAG

@@ -1,0 +1,7 @@
+"""`python -m groundstation` = `gcs`."""
+
+import sys
+
+from .cli import main
+
+sys.exit(main())

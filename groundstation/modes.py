@@ -1,0 +1,112 @@
+"""PX4 flight modes: names, custom_mode numbers, the DO_SET_MODE parameters. Pure.
+
+PX4 packs its mode into HEARTBEAT.custom_mode as ``(main << 16) | (sub << 24)``
+(valid when base_mode has MAV_MODE_FLAG_CUSTOM_MODE_ENABLED). A mode is set with
+MAV_CMD_DO_SET_MODE (176): param1 = base mode flags (1 = custom mode enabled, | 128 to
+stay armed), param2 = main mode, param3 = sub mode.
+"""
+
+from __future__ import annotations
+
+MAV_MODE_FLAG_CUSTOM_MODE_ENABLED = 1
+MAV_MODE_FLAG_SAFETY_ARMED = 128
+
+# name -> (main, sub). The first ten are what every PX4 multicopter knows.
+PX4_MODES: dict[str, tuple[int, int]] = {
+    "MANUAL": (1, 0),
+    "ALTCTL": (2, 0),
+    "POSCTL": (3, 0),
+    "AUTO.TAKEOFF": (4, 2),
+    "AUTO.LOITER": (4, 3),
+    "AUTO.MISSION": (4, 4),
+    "AUTO.RTL": (4, 5),
+    "AUTO.LAND": (4, 6),
+    "OFFBOARD": (6, 0),
+    "STABILIZED": (7, 0),
+    # Known for decoding, rarely commanded from a ground station.
+    "ACRO": (5, 0),
+    "AUTO.READY": (4, 1),
+    "AUTO.FOLLOW_TARGET": (4, 8),
+    "AUTO.PRECLAND": (4, 9),
+    "POSCTL.ORBIT": (3, 1),
+    "TERMINATION": (10, 0),
+}
+
+# What people type -> the PX4 name (QGroundControl's labels and MAVProxy's words).
+ALIASES: dict[str, str] = {
+    "HOLD": "AUTO.LOITER",
+    "LOITER": "AUTO.LOITER",
+    "MISSION": "AUTO.MISSION",
+    "AUTO": "AUTO.MISSION",
+    "RTL": "AUTO.RTL",
+    "RETURN": "AUTO.RTL",
+    "LAND": "AUTO.LAND",
+    "TAKEOFF": "AUTO.TAKEOFF",
+    "POSITION": "POSCTL",
+    "ALTITUDE": "ALTCTL",
+    "STABILIZE": "STABILIZED",
+    "ORBIT": "POSCTL.ORBIT",
+}
+
+# Commanded modes offered by completion (the decoding-only ones stay out of the way).
+COMMAND_MODES = [n for n in PX4_MODES if n not in ("TERMINATION", "AUTO.READY")]
+
+
+class UnknownMode(ValueError):
+    pass
+
+
+def normalize(name: str) -> str:
+    """The PX4 mode name for `name` (case-insensitive, aliases accepted); UnknownMode if none."""
+    key = name.strip().upper()
+    if key in PX4_MODES:
+        return key
+    if key in ALIASES:
+        return ALIASES[key]
+    raise UnknownMode(f"unknown flight mode {name!r} (PX4 modes: {', '.join(COMMAND_MODES)})")
+
+
+def custom_mode(name: str) -> int:
+    main, sub = PX4_MODES[normalize(name)]
+    return (main << 16) | (sub << 24)
+
+
+def split_custom_mode(custom: int) -> tuple[int, int]:
+    return (custom >> 16) & 0xFF, (custom >> 24) & 0xFF
+
+
+def mode_name(custom: int, base_mode: int = MAV_MODE_FLAG_CUSTOM_MODE_ENABLED) -> str:
+    """The PX4 name of a HEARTBEAT's mode; 'UNKNOWN(main/sub)' for numbers we do not know."""
+    if not base_mode & MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+        return f"BASE({base_mode})"
+    main, sub = split_custom_mode(custom)
+    for name, (m, s) in PX4_MODES.items():
+        if m == main and s == sub:
+            return name
+    if main != 4 and main != 3:  # PX4 ignores the sub mode of the non-AUTO main modes
+        for name, (m, s) in PX4_MODES.items():
+            if m == main and s == 0:
+                return name
+    return f"UNKNOWN({main}/{sub})"
+
+
+def same_mode(a: str, b: str) -> bool:
+    try:
+        return normalize(a) == normalize(b)
+    except UnknownMode:
+        return a.upper() == b.upper()
+
+
+def set_mode_params(name: str, armed: bool) -> tuple[float, float, float]:
+    """(param1, param2, param3) of MAV_CMD_DO_SET_MODE for PX4 mode `name`."""
+    main, sub = PX4_MODES[normalize(name)]
+    base = MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (MAV_MODE_FLAG_SAFETY_ARMED if armed else 0)
+    return float(base), float(main), float(sub)
+
+
+def complete(prefix: str) -> list[str]:
+    """Mode names (and aliases) starting with `prefix`, case-insensitively, PX4 names first."""
+    p = prefix.upper()
+    names = [n for n in COMMAND_MODES if n.startswith(p)]
+    names += [a for a in ALIASES if a.startswith(p) and a not in names]
+    return names

@@ -1,0 +1,99 @@
+"""MAVLink 2 signing keys on the ground side: parsing, the key file, which key a session uses.
+
+Signing authenticates frames and stops replays; it does not encrypt (anyone on the link can
+read everything). pymavlink signs and checks (`link.py`); this module only finds the key:
+`--signing-key KEY` (64 hex digits, a passphrase whose SHA-256 is the key, as MAVProxy's
+`signing setup`, or @FILE), else `$GCS_SIGNING_KEY`, else the key file written by
+`gcs signing setup` / `gcs signing key` (`$GCS_SIGNING_KEY_FILE`, default
+`~/.local/state/gcs/signing.key`: one line of hex, mode 0600), unless `--no-signing`.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import tempfile
+
+KEY_LEN = 32
+
+
+class SigningKeyError(ValueError):
+    pass
+
+
+def key_from_text(text: str) -> bytes:
+    """64 hex digits -> those bytes; @FILE -> the key in FILE; anything else -> SHA-256(passphrase)."""
+    t = text.strip()
+    if t.startswith("@"):
+        return read_key_file(t[1:])
+    if len(t) == 2 * KEY_LEN:
+        try:
+            return bytes.fromhex(t)
+        except ValueError:
+            pass
+    if not t:
+        raise SigningKeyError("an empty signing key")
+    return key_from_passphrase(t)
+
+
+def key_from_passphrase(text: str) -> bytes:
+    return hashlib.sha256(text.encode("utf-8")).digest()
+
+
+def default_key_file() -> str:
+    env = os.environ.get("GCS_SIGNING_KEY_FILE")
+    if env:
+        return env
+    state = os.environ.get("XDG_STATE_HOME") or os.path.join(os.path.expanduser("~"), ".local", "state")
+    return os.path.join(state, "gcs", "signing.key")
+
+
+def read_key_file(path: str) -> bytes:
+    try:
+        with open(path, encoding="ascii") as f:
+            text = f.read().strip()
+    except OSError as e:
+        raise SigningKeyError(f"cannot read the signing key file {path}: {e.strerror or e}") from None
+    try:
+        key = bytes.fromhex(text)
+    except ValueError:
+        raise SigningKeyError(f"signing key file {path}: not hex") from None
+    if len(key) != KEY_LEN:
+        raise SigningKeyError(f"signing key file {path}: {len(key)} bytes, a key has {KEY_LEN}")
+    return key
+
+
+def write_key_file(path: str, key: bytes) -> None:
+    """Atomically (temporary file + rename), readable by the owner only."""
+    directory = os.path.dirname(os.path.abspath(path))
+    os.makedirs(directory, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=".signing-", dir=directory)  # 0600
+    try:
+        with os.fdopen(fd, "w", encoding="ascii") as f:
+            f.write(key.hex() + "\n")
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+
+
+def session_key(arg: str | None, no_signing: bool) -> tuple[bytes | None, str]:
+    """(key or None, where it came from) for a session."""
+    if no_signing:
+        return None, "off (--no-signing)"
+    if arg:
+        return key_from_text(arg), "--signing-key"
+    env = os.environ.get("GCS_SIGNING_KEY")
+    if env:
+        return key_from_text(env), "$GCS_SIGNING_KEY"
+    path = default_key_file()
+    if os.path.exists(path):
+        return read_key_file(path), path
+    return None, "none"
+
+
+def fingerprint(key: bytes | None) -> str | None:
+    return hashlib.sha256(key).hexdigest()[:8] if key else None

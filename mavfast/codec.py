@@ -1,0 +1,120 @@
+"""Encoder / Decoder for one MAVLink 2 message type (see the package docstring)."""
+
+from __future__ import annotations
+
+import struct
+
+from pymavlink.dialects.v20 import common as mavlink
+
+_HEADER = struct.Struct("<BBBBBBBHB")
+_CRC = struct.Struct("<H")
+_STX = mavlink.PROTOCOL_MARKER_V2
+
+try:  # the CRC implementation pymavlink itself uses when it is installed
+    from fastcrc.crc16 import mcrf4xx as _mcrf4xx
+
+    def _crc(data: bytes) -> int:
+        return _mcrf4xx(data, 0xFFFF)
+except ImportError:  # pragma: no cover - pymavlink's pure-Python CRC
+    def _crc(data: bytes) -> int:
+        return mavlink.x25crc(data).crc
+
+
+def _layout(msg_class):
+    """(wire position -> constructor index, wire field lengths) from pymavlink's class attributes."""
+    orders = msg_class.orders  # constructor index -> wire position
+    n = len(orders)
+    wire_to_ctor = [orders.index(w) for w in range(n)]
+    lengths = list(msg_class.lengths)  # per wire field: 1, or the array length
+    return wire_to_ctor, lengths
+
+
+class Encoder:
+    """Pack `msg_class` messages (arguments in pymavlink's constructor order) with `mav`'s ids and seq."""
+
+    def __init__(self, msg_class, mav):
+        self.msg_class = msg_class
+        self.mav = mav
+        self.payload = msg_class.unpacker
+        self.wire_to_ctor, self.lengths = _layout(msg_class)
+        self.crc_extra = bytes((msg_class.crc_extra,))
+        self.msgid = msg_class.id
+        self.arrays = any(n > 1 for n in self.lengths)
+
+    def pack(self, *args) -> bytes:
+        mav = self.mav
+        if mav.signing.sign_outgoing:  # signing is pymavlink's business
+            data = self.msg_class(*args).pack(mav)
+            mav.seq = (mav.seq + 1) & 0xFF
+            return data
+        if self.arrays:
+            values = []
+            for w, n in zip(self.wire_to_ctor, self.lengths):
+                if n > 1:
+                    values.extend(args[w])
+                else:
+                    values.append(args[w])
+        else:
+            values = [args[w] for w in self.wire_to_ctor]
+        payload = self.payload.pack(*values)
+        # MAVLink 2 drops trailing zero bytes of the payload (at least one byte stays).
+        payload = payload.rstrip(b"\x00") or payload[:1]
+        seq = mav.seq
+        mav.seq = (seq + 1) & 0xFF
+        msgid = self.msgid
+        head = _HEADER.pack(_STX, len(payload), 0, 0, seq, mav.srcSystem, mav.srcComponent, msgid & 0xFFFF,
+                            msgid >> 16)
+        body = head + payload
+        return body + _CRC.pack(_crc(body[1:] + self.crc_extra))
+
+
+class Decoder:
+    """Fields of a single unsigned MAVLink 2 frame of `msg_class`, or None (then use pymavlink)."""
+
+    def __init__(self, msg_class):
+        self.payload = msg_class.unpacker
+        self.size = msg_class.unpacker.size
+        self.wire_to_ctor, self.lengths = _layout(msg_class)
+        self.crc_extra = bytes((msg_class.crc_extra,))
+        self.msgid = msg_class.id
+        self.names = msg_class.fieldnames
+        n = len(self.lengths)
+        # For each constructor field: its slice in the flat unpacked tuple.
+        starts, pos = [], 0
+        for length in self.lengths:
+            starts.append(pos)
+            pos += length
+        ctor_of_wire = self.wire_to_ctor
+        self.ctor_slices = [None] * n
+        for w in range(n):
+            self.ctor_slices[ctor_of_wire[w]] = (starts[w], self.lengths[w])
+        self.arrays = any(length > 1 for length in self.lengths)
+
+    def fields(self, data: bytes):
+        """Constructor-order field values (arrays as lists), or None if `data` is not one valid frame."""
+        if len(data) < 12 or data[0] != _STX:
+            return None
+        plen = data[1]
+        if len(data) != plen + 12 or data[2] != 0:  # exactly one frame, no signature, no unknown flags
+            return None
+        if data[7] | (data[8] << 8) | (data[9] << 16) != self.msgid:
+            return None
+        if _crc(data[1:10 + plen] + self.crc_extra) != data[10 + plen] | (data[11 + plen] << 8):
+            return None
+        payload = data[10:10 + plen]
+        if plen < self.size:
+            payload += bytes(self.size - plen)
+        elif plen > self.size:
+            payload = payload[:self.size]
+        flat = self.payload.unpack(payload)
+        if not self.arrays:
+            out = [0] * len(flat)
+            for i, (s, _) in enumerate(self.ctor_slices):
+                out[i] = flat[s]
+            return out
+        return [flat[s] if n == 1 else list(flat[s:s + n]) for s, n in self.ctor_slices]
+
+    @staticmethod
+    def header(data: bytes):
+        """(seq, sysid, compid) of a frame accepted by `fields`."""
+        return data[4], data[5], data[6]

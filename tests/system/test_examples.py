@@ -1,0 +1,83 @@
+"""Every example script, with both Python bindings, flies an fcuemu vehicle unmodified.
+
+Each test starts a fresh vehicle (instance "auto", so its API link sends to
+127.0.0.1:14540+instance and tests run in parallel), runs the example as a subprocess
+exactly as a user would (`python examples/<binding>/<name>.py udpin://0.0.0.0:PORT`)
+and checks its exit status and the milestones it prints. MAVSDK's connect-to-armable
+time is printed (run with -s, or see the -rA summary).
+
+Speed factors: MAVSDK streams offboard setpoints at 20 Hz and heartbeats at 1 Hz of
+*wall* time, while the vehicle counts COM_OF_LOSS_T (1 s) and COM_DL_LOSS_T in vehicle
+time. The offboard examples therefore run at speed 4 (a setpoint every 0.2 vehicle
+seconds, a 250 ms wall-clock hiccup still tolerated); the others at higher speeds (a
+speed the machine cannot reach just runs as fast as it can, lockstep keeps it exact).
+"""
+
+from __future__ import annotations
+
+import os
+import pathlib
+import re
+import subprocess
+import sys
+import time
+
+import pytest
+
+pytest.importorskip("mavsdk.asyncio")
+pytest.importorskip("mavsdk_grpc")
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+EXAMPLES = ROOT / "examples"
+
+# name -> (speed factor, wall timeout s, lines the script must print)
+CASES = {
+    "takeoff_and_land": (8.0, 90, ["connect-to-armable", "armed; taking off", "in air at", "takeoff complete",
+                                   "landed and disarmed"]),
+    "mission": (10.0, 150, ["connect-to-armable", "mission read back intact", "mission progress 1/4",
+                            "mission progress 4/4", "mission finished", "landed and disarmed"]),
+    "offboard_position": (4.0, 120, ["connect-to-armable", "starting offboard", "reached N 8 E 0",
+                                     "reached N 0 E 0", "stopping offboard", "landed and disarmed"]),
+    "offboard_velocity": (4.0, 120, ["connect-to-armable", "starting offboard", "10 m north", "turned from",
+                                     "stopped", "landed and disarmed"]),
+    "telemetry": (4.0, 60, ["connect-to-armable", "position:", "home:", "battery:", "gps:", "landed state:"]),
+    "params": (4.0, 60, ["reads back 7.5", "reads back 2", "out-of-range set refused", "still 7.5", "restored"]),
+}
+
+
+def _run_example(binding: str, name: str, v) -> tuple[str, float]:
+    speed, timeout_s, _ = CASES[name]
+    script = EXAMPLES / binding / f"{name}.py"
+    url = f"udpin://0.0.0.0:{14540 + v.instance}"
+    env = dict(os.environ)
+    env.pop("PYTHONPATH", None)  # the example must stand on its own (plus the installed bindings)
+    t0 = time.monotonic()
+    try:
+        proc = subprocess.run([sys.executable, str(script), url], stdin=subprocess.DEVNULL, capture_output=True,
+                              text=True, timeout=timeout_s, env=env, cwd=str(ROOT))
+    except subprocess.TimeoutExpired as e:
+        out = (e.stdout or b"").decode(errors="replace") if isinstance(e.stdout, bytes) else (e.stdout or "")
+        pytest.fail(f"{binding}/{name}.py did not finish in {timeout_s} s:\n{_tail(out)}")
+    wall = time.monotonic() - t0
+    out = proc.stdout + proc.stderr
+    assert proc.returncode == 0, f"{binding}/{name}.py exited {proc.returncode}:\n{_tail(out)}"
+    return out, wall
+
+
+def _tail(out: str, n: int = 60) -> str:
+    lines = [ln for ln in out.splitlines() if "|Debug]" not in ln]
+    return "\n".join(lines[-n:])
+
+
+@pytest.mark.parametrize("name", list(CASES))
+@pytest.mark.parametrize("binding", ["native", "grpc"])
+def test_example(binding, name, vehicle_factory):
+    speed, _, milestones = CASES[name]
+    v = vehicle_factory(speed=speed)
+    out, wall = _run_example(binding, name, v)
+    for text in milestones:
+        assert text in out, f"{binding}/{name}.py never printed {text!r}:\n{_tail(out)}"
+    assert re.search(r"^OK$", out, re.M), _tail(out)
+    m = re.search(r"connect-to-armable ([0-9.]+) s", out)
+    armable = f", MAVSDK connect-to-armable {m.group(1)} s" if m else ""
+    print(f"\n{binding}/{name}.py: OK in {wall:.1f} s wall at speed {speed:g}{armable}")

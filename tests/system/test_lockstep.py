@@ -1,0 +1,53 @@
+"""Lockstep determinism: a run is a function of its inputs and seed, at any speed and over either link."""
+
+import numpy as np
+import pytest
+
+from tools.scenario import load
+from tools.scenario.drivers import MilDriver, PilDriver
+from tools.scenario.runner import ScenarioRunner
+
+
+def _short_hover(seed=7, duration_s=6.0):
+    return load("hover", seed=seed, duration_s=duration_s)
+
+
+def _pil(sc, **kw):
+    d = PilDriver(sc, **kw)
+    try:
+        return ScenarioRunner(sc, d).run()
+    finally:
+        d.stop()
+
+
+def assert_identical(a, b):
+    for part in ("sim", "fcu"):
+        x, y = getattr(a, part), getattr(b, part)
+        assert len(x["t_us"]) == len(y["t_us"]) > 100
+        for col in x:
+            assert np.array_equal(x[col], y[col], equal_nan=True), f"{part}.{col} differs"
+
+
+def test_same_seed_gives_identical_logs_and_another_seed_does_not():
+    a = _pil(_short_hover(seed=7))
+    b = _pil(_short_hover(seed=7))
+    assert_identical(a, b)
+    c = _pil(_short_hover(seed=8))
+    assert not np.array_equal(a.sim["z"], c.sim["z"])
+
+
+def test_speed_0_equals_speed_1():
+    sc = _short_hover(duration_s=3.0)
+    assert_identical(_pil(sc, speed=0.0), _pil(sc, speed=1.0))
+
+
+def test_serial_link_equals_udp_link():
+    sc = _short_hover(duration_s=4.0)
+    assert_identical(_pil(sc, link="udp"), _pil(sc, link="serial"))
+
+
+def test_mil_equals_pil_bit_for_bit():
+    """The firmware in-process and as a process over MAVLink fly exactly the same (PIL's strongest form)."""
+    sc = _short_hover(duration_s=5.0)
+    mil = ScenarioRunner(sc, MilDriver(sc)).run()
+    assert_identical(mil, _pil(sc))

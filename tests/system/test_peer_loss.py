@@ -1,0 +1,78 @@
+"""A process whose peer vanishes says so and exits non-zero (sim) or fails safe (fcu); never a hang."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from tools.launcher import ProcessGroup
+from tools.vehicle_spec import VehicleSpec, start_vehicle
+
+
+def _start(peer_timeout_s=1.0):
+    group = ProcessGroup(stderr=subprocess.PIPE)
+    v = start_vehicle(VehicleSpec(instance="auto", speed=1.0, peer_timeout_s=peer_timeout_s), group)
+    return group, v
+
+
+def _wait_exit(proc, timeout_s):
+    deadline = time.monotonic() + timeout_s
+    while proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.02)
+    return proc.poll()
+
+
+def test_fcu_reports_a_killed_sim_within_a_second_and_exits():
+    group, v = _start()
+    try:
+        time.sleep(0.5)  # let lockstep run (real time, speed 1)
+        sim, fcu = group.children["sim"], group.children["fcu"]
+        t0 = time.monotonic()
+        os.kill(sim.pid, signal.SIGKILL)
+        rc = _wait_exit(fcu.proc, 5.0)
+        elapsed = time.monotonic() - t0
+        assert rc == 3, f"fcu exit status {rc}"
+        assert elapsed < 2.0, f"fcu took {elapsed:.2f} s to notice"
+        err = fcu.proc.stderr.read()
+        assert "simulator lost" in err
+    finally:
+        group.stop()
+
+
+def test_sim_exits_with_a_clear_message_when_the_fcu_is_killed():
+    group, v = _start()
+    try:
+        time.sleep(0.5)
+        sim, fcu = group.children["sim"], group.children["fcu"]
+        os.kill(fcu.pid, signal.SIGKILL)
+        rc = _wait_exit(sim.proc, 5.0)
+        assert rc == 3
+        assert "firmware (fcu) silent" in sim.proc.stderr.read()
+    finally:
+        group.stop()
+
+
+@pytest.mark.parametrize("victim", ["sim", "fcu"])
+def test_sitl_launcher_exits_nonzero_naming_the_dead_process(victim):
+    proc = subprocess.Popen([sys.executable, "-m", "tools.cli", "sitl", "--instance", "auto", "--speed", "1"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        line = proc.stdout.readline()
+        assert "ready" in line, line
+        children = subprocess.run(["ps", "-o", "pid=,args=", "--ppid", str(proc.pid)], capture_output=True,
+                                  text=True).stdout.splitlines()
+        pid = next(int(c.split()[0]) for c in children if f"tools.child {victim}" in c)
+        os.kill(pid, signal.SIGKILL)
+        out, err = proc.communicate(timeout=10)
+        assert proc.returncode == 3
+        assert f"{victim} exited unexpectedly" in err
+        # No orphans: the other child is gone too.
+        left = subprocess.run(["ps", "-o", "pid=", "--ppid", str(proc.pid)], capture_output=True, text=True).stdout
+        assert not left.strip()
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()

@@ -1,0 +1,135 @@
+"""`fcuemu bench`: measure speed and write BENCHMARKS.md (medians of several runs, min and max shown).
+
+    fcuemu bench [--runs 3] [--seconds 60] [--out BENCHMARKS.md] [--only lockstep_udp,mil,...]
+
+Benchmarks, not tests: the machines are shared and noisy, so nothing here passes or fails;
+the goals are printed beside the numbers.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import time
+
+GOALS = {
+    "lockstep_udp_rtf": (">=", 50.0, "x"), "lockstep_pty_rtf": (">=", 40.0, "x"), "mil_rtf": (">=", 200.0, "x"),
+    "realtime_p99_us": ("<=", 100.0, "us"), "realtime_missed": ("<=", 0, ""),
+    "mavsdk_connect_to_armable_s": ("<=", 2.0, "s"), "mission_upload_100_s": ("<=", 0.5, "s"),
+}
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--runs", type=int, default=3, help="repetitions per measurement (median reported)")
+    p.add_argument("--seconds", type=float, default=60.0, help="vehicle seconds per lockstep/MIL/real-time run")
+    p.add_argument("--out", default="BENCHMARKS.md", help="markdown file to write")
+    p.add_argument("--only", default="", help="comma-separated subset: lockstep_udp, lockstep_pty, mil, micro, "
+                   "realtime, mavsdk, mission")
+
+
+def machine() -> str:
+    cpu = "unknown CPU"
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    load = os.getloadavg()
+    return (f"{cpu}, {os.cpu_count()} cores, {platform.system()} {platform.release()}, Python "
+            f"{platform.python_version()}; load average at start {load[0]:.2f}")
+
+
+def _stats(values: list) -> dict:
+    return {"median": statistics.median(values), "min": min(values), "max": max(values), "n": len(values)}
+
+
+def run(args) -> int:
+    from . import clients, lockstep
+    from .plant import measure as plant_measure
+
+    wanted = set(filter(None, args.only.split(","))) or {"lockstep_udp", "lockstep_pty", "mil", "micro", "realtime",
+                                                         "mavsdk", "mission"}
+    results: dict[str, dict] = {}
+    notes: dict[str, str] = {}
+    t0 = time.monotonic()
+
+    def rep(name, fn, key, note_fn=None):
+        vals, extra = [], None
+        for i in range(args.runs):
+            r = fn()
+            vals.append(r[key] if isinstance(r, dict) else r)
+            extra = r
+            print(f"  {name} run {i + 1}/{args.runs}: {vals[-1]:.3f}", flush=True)
+        results[name] = _stats(vals)
+        if note_fn and extra:
+            notes[name] = note_fn(extra)
+
+    print(f"fcuemu bench on {machine()}", flush=True)
+    if "lockstep_udp" in wanted:
+        rep("lockstep_udp_rtf", lambda: lockstep.lockstep_rtf(args.seconds, "udp"), "rtf",
+            lambda r: f"API link delivered {r['api_packets']} datagrams, {r['api_bytes'] / 1e3:.0f} kB")
+    if "lockstep_pty" in wanted:
+        rep("lockstep_pty_rtf", lambda: lockstep.lockstep_rtf(args.seconds, "serial"), "rtf")
+    if "mil" in wanted:
+        rep("mil_rtf", lambda: lockstep.mil_rtf(args.seconds), "rtf")
+    if "micro" in wanted:
+        from fcu.control.bench import run as control_run
+
+        rep("plant_rk4_us", lambda: plant_measure("luukkonen", 20000, 1), "rk4_us")
+        rep("plant_cycle_us", lambda: plant_measure("luukkonen", 20000, 1), "cycle_us")
+        rep("control_chain_us", lambda: control_run(20000), "chain.step")
+    if "realtime" in wanted:
+        runs = []
+        for i in range(args.runs):
+            runs.append(lockstep.realtime_jitter(args.seconds))
+            print(f"  realtime run {i + 1}/{args.runs}: {runs[-1]}", flush=True)
+        results["realtime_p50_us"] = _stats([r["p50_us"] for r in runs])
+        results["realtime_p99_us"] = _stats([r["p99_us"] for r in runs])
+        results["realtime_max_us"] = _stats([r["max_us"] for r in runs])
+        results["realtime_missed"] = _stats([r["missed_periods"] for r in runs])
+    if "mavsdk" in wanted:
+        rep("mavsdk_connect_to_armable_s", clients.mavsdk_connect_to_armable, "from_launch_s",
+            lambda r: f"{r['from_discovery_s']:.2f} s of it after mavsdk discovered the autopilot; "
+                      f"both processes ready after {r['processes_ready_s']:.2f} s")
+    if "mission" in wanted:
+        rep("mission_upload_100_s", lambda: clients.mission_upload(100), "upload_s")
+    write(args.out, results, notes, args, time.monotonic() - t0)
+    print(f"wrote {args.out}")
+    return 0
+
+
+def write(path: str, results: dict, notes: dict, args, elapsed_s: float) -> None:
+    cmd = "fcuemu bench " + " ".join(sys.argv[2:]) if len(sys.argv) > 2 else "fcuemu bench"
+    try:
+        rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
+    except OSError:
+        rev = "?"
+    lines = [f"<!-- written by `{cmd}` -->", "## Measured", "",
+             f"Machine: {machine()}. Commit {rev}. Command: `{cmd}` ({elapsed_s:.0f} s). "
+             f"Each number is the median of {args.runs} runs (min .. max).", "",
+             "| measurement | median | min .. max | goal |", "|---|---|---|---|"]
+    for name, s in results.items():
+        goal = GOALS.get(name)
+        g = f"{goal[0]} {goal[1]:g} {goal[2]}" if goal else ""
+        if goal:
+            ok = s["median"] >= goal[1] if goal[0] == ">=" else s["median"] <= goal[1]
+            g += " (met)" if ok else " (**not met**)"
+        lines.append(f"| {name} | {s['median']:.3g} | {s['min']:.3g} .. {s['max']:.3g} | {g} |")
+    if notes:
+        lines += [""] + [f"- {k}: {v}" for k, v in notes.items()]
+    section = "\n".join(lines) + "\n"
+    # Keep the sections other tools own (e.g. "## Campaigns"), replace ours.
+    old = open(path, encoding="utf-8").read() if os.path.exists(path) else "# Benchmarks\n\n"
+    start = old.find("<!-- written by `fcuemu bench")
+    if start >= 0:
+        end = old.find("\n## ", old.find("## Measured", start) + 1)
+        old = old[:start] + (old[end + 1:] if end >= 0 else "")
+    with open(path, "w", encoding="utf-8") as f:
+        f.write(old.rstrip() + "\n\n" + section)

@@ -1,0 +1,54 @@
+"""Client-side measurements for `fcuemu bench`: mavsdk connect-to-armable, mission upload time."""
+
+from __future__ import annotations
+
+import asyncio
+import math
+import time
+
+from ..launcher import ProcessGroup
+from ..vehicle_spec import VehicleSpec, start_vehicle
+
+
+def mavsdk_connect_to_armable(timeout_s: float = 30.0) -> dict:
+    """Wall seconds from launching the vehicle (and from mavsdk's first contact) to is_armable."""
+    from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
+    from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
+
+    group = ProcessGroup()
+    t_launch = time.monotonic()
+    try:
+        v = start_vehicle(VehicleSpec(instance="auto", speed=1.0, gcs_link=False), group)
+        t_ready = time.monotonic()
+
+        async def run():
+            cfg = Configuration.create_with_component_type(ComponentType.GROUND_STATION)
+            async with Mavsdk(cfg) as m:
+                await m.add_any_connection(f"udpin://0.0.0.0:{14540 + v.instance}")
+                system = await m.first_autopilot(timeout_s=timeout_s)
+                t_found = time.monotonic()
+                async for h in TelemetryAsync(system).subscribe_health():
+                    if h.is_armable and h.is_global_position_ok and h.is_home_position_ok:
+                        return t_found, time.monotonic()
+
+        t_found, t_armable = asyncio.run(asyncio.wait_for(run(), timeout_s))
+    finally:
+        group.stop()
+    return {"from_launch_s": t_armable - t_launch, "from_discovery_s": t_armable - t_found,
+            "processes_ready_s": t_ready - t_launch}
+
+
+def mission_upload(items: int = 100) -> dict:
+    """Wall seconds to upload an `items`-waypoint mission over UDP (pymavlink mission protocol client)."""
+    from ..vehicle import SimVehicle
+
+    lat0, lon0 = 47.397742, 8.545594
+    rows = []
+    for i in range(items):
+        lat = lat0 + 1e-5 * math.cos(i * 0.3) * (1 + i * 0.01)
+        lon = lon0 + 1e-5 * math.sin(i * 0.3) * (1 + i * 0.01)
+        rows.append((i, 6, 16, 0.0, 0.0, 0.0, float("nan"), int(lat * 1e7), int(lon * 1e7), 10.0 + i % 5))
+    with SimVehicle(speed=1.0, start_paused=False) as v:
+        t0 = time.perf_counter()
+        v.upload_mission(rows)
+        return {"items": items, "upload_s": time.perf_counter() - t0}

@@ -1,0 +1,297 @@
+"""Engines: what runs the run attempts. Both use tools.campaign.execute for the attempt itself.
+
+local  (default) this machine, no service: N run processes at a time (N = cores), each forked
+       by the engine's zygote; the engine's one loop starts runs, enforces the per-run wall
+       timeout, collects results, retries errors, and on Ctrl-C stops every run (SIGTERM, then
+       SIGKILL after 1 s) before it returns.
+ray    Ray core tasks (`pip install fcuemu[cluster]`): a local one-node Ray by default (started
+       here as `ray start --head --block` in its own session, on the loopback, stopped at the
+       end), a cluster with RAY_ADDRESS or --address. One task per run attempt, 1 CPU each, at most `window` tasks
+       in flight (2 x the CPUs: the queue stays short, so a cancel or a crash loses little).
+       A task is `execute.run_one` on the worker node: the same run process, the same isolation,
+       the same result bytes as the local engine. Ray retries a task whose worker dies
+       (max_retries); `ray.cancel` interrupts a task, whose run_one then kills its run. Results
+       travel back to the driver, which writes them: no shared file system is needed.
+
+Retries: an attempt that ends in "error" (its process crashed or was killed, a child died, the
+wall timeout) is tried again up to `retries` times; pass and fail are final and never rerun.
+"""
+
+from __future__ import annotations
+
+import collections
+import json
+import os
+import select
+import signal
+import sys
+import time
+
+from . import execute
+
+
+class Engine:
+    name = "?"
+
+    def __init__(self, jobs: int | None, retries: int):
+        self.jobs = max(1, int(jobs or os.cpu_count() or 1))
+        self.retries = max(0, int(retries))
+        self._previous: dict = {}
+
+    def _finish(self, spec: dict, attempt: int, result: dict, steps, pending, on_result, progress) -> None:
+        rid = spec["run_id"]
+        result["attempts"] = attempt
+        result.setdefault("timing", {})["engine"] = self.name
+        if result.get("status") == "error" and attempt <= self.retries and not result.get("cancelled"):
+            self._previous.setdefault(rid, []).append(result.get("error"))
+            pending.appendleft((spec, attempt + 1))
+            if progress is not None:
+                progress.retry()
+            return
+        if rid in self._previous:
+            result["previous_errors"] = self._previous.pop(rid)
+        on_result(result, steps)
+        if progress is not None:
+            progress.add(result["status"])
+
+    def close(self) -> None:
+        pass
+
+
+class LocalEngine(Engine):
+    name = "local"
+
+    def __init__(self, jobs: int | None, retries: int):
+        super().__init__(jobs, retries)
+        execute.zygote()  # start the run server now (its imports are the engine's start-up)
+
+    def run(self, specs, on_result, progress=None) -> None:
+        pending = collections.deque((s, 1) for s in specs)
+        inflight: list = []  # (handle, spec, attempt)
+        try:
+            while pending or inflight:
+                while pending and len(inflight) < self.jobs:
+                    spec, attempt = pending.popleft()
+                    try:
+                        h = execute.RunHandle(spec).start()
+                    except execute.ZygoteError as e:
+                        self._finish(spec, attempt, _error(spec, f"could not start the run: {e}"), None, pending,
+                                     on_result, progress)
+                        continue
+                    inflight.append((h, spec, attempt))
+                if progress is not None:
+                    progress.running = len(inflight)
+                    progress.draw()
+                if not inflight:
+                    continue
+                wait = max(0.01, min(0.5, min(h.deadline for h, _, _ in inflight) - time.monotonic()))
+                zygotes = {h.zygote for h, _, _ in inflight}
+                select.select([z.wakeup_fd for z in zygotes], [], [], wait)
+                for z in zygotes:
+                    z.drain_wakeups()
+                for item in list(inflight):
+                    h, spec, attempt = item
+                    if h.poll():
+                        inflight.remove(item)
+                        result, steps = h.collect()
+                        self._finish(spec, attempt, result, steps, pending, on_result, progress)
+        except BaseException:
+            cancel_all([h for h, _, _ in inflight])
+            raise
+
+    def close(self) -> None:
+        execute.shutdown()
+
+
+def cancel_all(handles) -> None:
+    """Stop every run now: SIGTERM, up to KILL_GRACE_S for them to go, then SIGKILL; clean up."""
+    for h in handles:
+        h.terminate("cancelled")
+    deadline = time.monotonic() + execute.KILL_GRACE_S
+    for h in handles:
+        h.wait(max(0.0, deadline - time.monotonic()))
+    for h in handles:
+        h.hard_kill()
+    for h in handles:
+        try:
+            h.collect()
+        except Exception:  # noqa: BLE001 - cleaning up; nothing to report
+            pass
+    execute.sweep(os.getpid(), signal.SIGKILL)  # the zygote and any run it still had
+    execute.shutdown()
+
+
+def _error(spec: dict, why: str) -> dict:
+    return {"run_id": spec["run_id"], "index": spec["index"], "campaign": spec.get("campaign", ""),
+            "mode": spec["mode"], "varied": spec["varied"], "status": "error", "error": why, "assertions": [],
+            "metrics": {}, "refused_commands": [], "timing": {}}
+
+
+def _ray_run(spec: dict):
+    """The Ray task: one run attempt on whichever node Ray picked."""
+    from tools.campaign.execute import run_one
+
+    try:  # ray.cancel interrupts a task with SIGINT: make sure it raises KeyboardInterrupt here
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    except ValueError:  # not the main thread
+        pass
+    return run_one(spec)
+
+
+class RayEngine(Engine):
+    name = "ray"
+
+    def __init__(self, jobs: int | None, retries: int, address: str | None = None, window: int | None = None):
+        address = address or os.environ.get("RAY_ADDRESS") or None
+        os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")  # no usage report leaves the machine
+        if not address:
+            # A one-node Ray: every address on the loopback (read by ray when it is imported).
+            os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
+        try:
+            import ray
+        except ImportError:
+            raise SystemExit("fcuemu campaign: --engine ray needs Ray: pip install 'fcuemu[cluster]'") from None
+        import logging
+
+        super().__init__(jobs, retries)
+        self.ray = ray
+        self.head = None
+        env = {k: v for k, v in os.environ.items() if k.startswith("FCUEMU_") and k != "FCUEMU_PARENT_PID"}
+        runtime_env = {"env_vars": env} if env else {}
+        t0 = time.monotonic()
+        if address:
+            # A cluster runs the driver's code: ship fcu/, sim/ and tools/ (the nodes need the dependencies).
+            root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+            runtime_env["py_modules"] = [os.path.join(root, p) for p in ("fcu", "sim", "tools")]
+            ray.init(address=address, runtime_env=runtime_env, logging_level=logging.WARNING, log_to_driver=False)
+        else:
+            self.head = LocalRayHead(self.jobs)
+            try:
+                ray.init(address=self.head.address, logging_level=logging.WARNING, log_to_driver=False)
+            except BaseException:
+                self.head.stop()
+                raise
+        self.startup_s = time.monotonic() - t0
+        cpus = int(ray.cluster_resources().get("CPU", self.jobs))
+        self.jobs = int(jobs) if jobs and address else cpus
+        self.window = int(window or 2 * self.jobs)
+        self.remote = ray.remote(num_cpus=1, max_retries=self.retries)(_ray_run)
+        self.address = address
+        self._cancelled = False
+
+    def run(self, specs, on_result, progress=None) -> None:
+        ray = self.ray
+        pending = collections.deque((s, 1) for s in specs)
+        inflight: dict = {}  # ref -> (spec, attempt)
+        try:
+            while pending or inflight:
+                while pending and len(inflight) < self.window:
+                    spec, attempt = pending.popleft()
+                    inflight[self.remote.remote(spec)] = (spec, attempt)
+                if progress is not None:
+                    progress.running = min(len(inflight), self.jobs)
+                    progress.draw()
+                # short: a Ctrl-C is only seen when ray.wait returns
+                done, _ = ray.wait(list(inflight), num_returns=1, timeout=0.1)
+                for ref in done:
+                    spec, attempt = inflight.pop(ref)
+                    try:
+                        result, steps = ray.get(ref)
+                    except ray.exceptions.RayError as e:
+                        result, steps = _error(spec, f"ray: {type(e).__name__}: {str(e).splitlines()[0]}"), None
+                    self._finish(spec, attempt, result, steps, pending, on_result, progress)
+        except BaseException:
+            self._cancel(list(inflight))
+            raise
+
+    def _cancel(self, refs) -> None:
+        """Stop the runs in flight. A local Ray is simply stopped (close() kills its session; each run's
+        server then kills its runs and removes their scratch). On a cluster: ray.cancel, which
+        interrupts each task (run_one then stops its run), and force after the grace period."""
+        ray = self.ray
+        self._cancelled = True
+        if self.head is not None:
+            return
+        for ref in refs:
+            try:
+                ray.cancel(ref, force=False)
+            except Exception:  # noqa: BLE001
+                pass
+        try:
+            ray.wait(refs, num_returns=len(refs), timeout=execute.KILL_GRACE_S + 0.3)
+        except Exception:  # noqa: BLE001
+            pass
+        for ref in refs:
+            try:
+                ray.cancel(ref, force=True)
+            except Exception:  # noqa: BLE001
+                pass
+
+    def close(self) -> None:
+        try:
+            self.ray.shutdown()
+        except Exception as e:  # noqa: BLE001
+            print(f"fcuemu campaign: ray shutdown: {e}", file=sys.stderr)
+        if self.head is not None:
+            self.head.stop()
+
+
+class LocalRayHead:
+    """A one-node Ray for this campaign: tools.campaign.rayhead in its own session (see there).
+
+    A terminal's Ctrl-C reaches the driver only; stopping the session stops all of Ray; the head
+    dies with the driver whatever kills it. Ports are the kernel's choice."""
+
+    def __init__(self, cpus: int, timeout_s: float = 120.0):
+        import shutil
+        import subprocess
+        import tempfile
+
+        from ..launcher import child_env
+
+        self._shutil = shutil
+        # Short, whatever TMPDIR says: Ray's Unix socket paths (<= 107 bytes) live under it.
+        self.temp_dir = tempfile.mkdtemp(prefix="fcuemu-ray-", dir="/tmp" if os.path.isdir("/tmp") else None)
+        self.log = open(os.path.join(self.temp_dir, "head.log"), "w+b")
+        self.proc = subprocess.Popen([sys.executable, "-m", "tools.campaign.rayhead", str(cpus), self.temp_dir],
+                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self.log,
+                                     env=child_env(), start_new_session=True)
+        import queue
+        import threading
+
+        lines: "queue.Queue" = queue.Queue()
+
+        def read():
+            for line in self.proc.stdout:
+                lines.put(line)
+            lines.put(None)
+
+        threading.Thread(target=read, daemon=True, name="fcuemu-rayhead-reader").start()
+        deadline = time.monotonic() + timeout_s
+        while True:
+            try:
+                line = lines.get(timeout=max(0.0, deadline - time.monotonic()))
+            except queue.Empty:
+                line = None
+            if line and line.startswith(b"@fcuemu "):
+                self.address = json.loads(line[8:])["address"]
+                return
+            if line is None:
+                self.log.seek(0)
+                tail = self.log.read().decode(errors="replace")[-2000:]
+                self.stop()
+                raise SystemExit(f"fcuemu campaign: the local Ray did not start:\n{tail}")
+
+    def stop(self) -> None:
+        try:  # EOF: the head kills its session (Ray and all); SIGKILL it ourselves too, in case
+            self.proc.stdin.close()
+        except OSError:
+            pass
+        try:
+            self.proc.wait(timeout=1.0)
+        except Exception:  # noqa: BLE001 - subprocess.TimeoutExpired
+            pass
+        execute.kill_session(self.proc.pid)  # the head leads its session: anything of Ray's still there
+        self.proc.wait()
+        self.log.close()
+        self._shutil.rmtree(self.temp_dir, ignore_errors=True)

@@ -1,0 +1,1 @@
+"""PIL-style lockstep verification: the firmware as deployed (fcu process over MAVLink) against MIL."""

@@ -1,0 +1,203 @@
+"""Fly a scenario on a driver: the same event schedule in MIL (in-process) and PIL (processes + MAVLink).
+
+The runner advances vehicle time to each event time (and, while an offboard setpoint or a
+trajectory is active, to every 100 ms boundary, where it re-sends the setpoint as a
+companion computer would stream it), applies what is due there, and at the end collects the
+step logs. Because both drivers apply inputs at the same vehicle times, through the same
+firmware translation code, MIL and PIL runs are comparable sample by sample.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from .format import PERIOD_US, Scenario, ScenarioError
+from .trajectories import TRAJECTORIES
+
+STREAM_PERIOD_US = 100_000  # offboard setpoints at 10 Hz (vehicle time)
+MODES = {"MANUAL": (1, 0), "ALTCTL": (2, 0), "POSCTL": (3, 0), "AUTO.TAKEOFF": (4, 2), "AUTO.LOITER": (4, 3),
+         "AUTO.MISSION": (4, 4), "AUTO.RTL": (4, 5), "AUTO.LAND": (4, 6), "OFFBOARD": (6, 0), "STABILIZED": (7, 0)}
+FAULTS = {"motor1_efficiency": 1, "motor2_efficiency": 2, "motor3_efficiency": 3, "motor4_efficiency": 4,
+          "gps_lost": 10, "mag_lost": 11, "baro_lost": 12}
+NAN = math.nan
+_EARTH_R = 6378137.0
+# SET_POSITION_TARGET_LOCAL_NED type_mask: ignore acceleration and yaw rate; position + velocity + yaw used.
+TYPE_MASK_POS_VEL_YAW = (1 << 6) | (1 << 7) | (1 << 8) | (1 << 11)
+
+
+@dataclass
+class RunLog:
+    """What a run produced: per-step arrays, references, events the vehicle reported."""
+
+    sim: dict
+    fcu: dict
+    ref: dict
+    command_results: list = field(default_factory=list)  # (t_s, action, MAV_RESULT)
+    texts: list = field(default_factory=list)
+
+
+def ned_to_global(home, ned):
+    """A local offset from home as (lat_deg, lon_deg, alt_amsl_m), flat earth (missions, goto)."""
+    lat = home[0] + math.degrees(ned[0] / _EARTH_R)
+    lon = home[1] + math.degrees(ned[1] / (_EARTH_R * math.cos(math.radians(home[0]))))
+    return lat, lon, home[2] - ned[2]
+
+
+class ScenarioRunner:
+    def __init__(self, scenario: Scenario, driver):
+        self.sc = scenario
+        self.d = driver
+        self.stream = None  # ("offboard", sp) or ("trajectory", fn, t0_us)
+        self.ref = {"t_us": [], "x": [], "y": [], "z": [], "yaw": []}
+        self.results = []
+
+    # -- inputs -----------------------------------------------------------------------------------
+    def _mode(self, name: str) -> int:
+        if name not in MODES:
+            raise ScenarioError(f"unknown mode {name!r}")
+        main, sub = MODES[name]
+        return self.d.command(mavlink.MAV_CMD_DO_SET_MODE, 1, main, sub)
+
+    def _setpoint_now(self, t_us: int):
+        kind = self.stream[0]
+        if kind == "offboard":
+            return self.stream[1]
+        fn, t0 = self.stream[1], self.stream[2]
+        return fn((t_us - t0) / 1e6)
+
+    def _send_stream(self, t_us: int) -> None:
+        pos, vel, yaw = self._setpoint_now(t_us)
+        self.d.offboard_local(pos, vel, yaw)
+        for k, v in zip(("x", "y", "z"), pos):
+            self.ref[k].append(v)
+        self.ref["yaw"].append(yaw)
+        self.ref["t_us"].append(t_us)
+
+    def _apply(self, ev) -> None:
+        d, a, act = self.d, ev.args, ev.action
+        result = mavlink.MAV_RESULT_ACCEPTED
+        if act == "arm":
+            result = d.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1, 21196 if a.get("force") else 0)
+        elif act == "disarm":
+            result = d.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0, 21196 if a.get("force") else 0)
+        elif act == "takeoff":
+            if "alt_m" in a:
+                d.set_param("MIS_TAKEOFF_ALT", float(a["alt_m"]))
+            result = d.command(mavlink.MAV_CMD_NAV_TAKEOFF)
+        elif act == "land":
+            result = d.command(mavlink.MAV_CMD_NAV_LAND)
+        elif act == "rtl":
+            result = d.command(mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH)
+        elif act == "hold":
+            result = self._mode("AUTO.LOITER")
+        elif act == "mode":
+            result = self._mode(a["mode"])
+        elif act == "param":
+            d.set_param(a["name"], a["value"])
+        elif act in ("offboard", "trajectory"):
+            was_streaming = self.stream is not None
+            if act == "offboard":
+                yaw = math.radians(a["yaw_deg"]) if "yaw_deg" in a else NAN
+                self.stream = ("offboard", (tuple(a["pos_ned_m"]), tuple(a.get("vel_ned_m_s", (NAN,) * 3)), yaw))
+            else:
+                name = a.get("name", "seed000")
+                if name not in TRAJECTORIES:
+                    raise ScenarioError(f"unknown trajectory {name!r}")
+                self.stream = ("trajectory", TRAJECTORIES[name][0], ev.t_us)
+            self._send_stream(ev.t_us)
+            if not was_streaming:
+                result = self._mode("OFFBOARD")
+        elif act == "offboard_stop":
+            self.stream = None
+        elif act == "goto":
+            lat, lon, alt = ned_to_global(self.sc.home, a["ned_m"])
+            result = d.command_int(mavlink.MAV_CMD_DO_REPOSITION, mavlink.MAV_FRAME_GLOBAL_INT, -1, 1, 0, NAN,
+                                   int(round(lat * 1e7)), int(round(lon * 1e7)), alt)
+        elif act == "mission":
+            d.upload_mission(self._mission_items(a["items"]))
+        elif act == "mission_start":
+            result = d.command(mavlink.MAV_CMD_MISSION_START, 0, 0)
+        elif act == "wind":
+            d.set_wind(tuple(a.get("wind_ned_m_s", (0, 0, 0))), float(a.get("gust_std_m_s", 0.0)))
+        elif act == "fault":
+            if a["name"] not in FAULTS:
+                raise ScenarioError(f"unknown fault {a['name']!r} (one of {sorted(FAULTS)})")
+            d.set_fault(a["name"], float(a.get("value", 1.0)))
+        self.results.append((ev.t_us / 1e6, act, result))
+
+    def _mission_items(self, items):
+        """Scenario mission items -> MAVLink mission item tuples (frame GLOBAL_RELATIVE_ALT_INT)."""
+        out = []
+        for i, it in enumerate(items):
+            cmd = it["cmd"]
+            ned = it.get("ned_m", (0.0, 0.0, -float(it.get("alt_m", 0.0))))
+            lat, lon, _ = ned_to_global(self.sc.home, ned)
+            alt_rel = -ned[2] if "ned_m" in it else float(it.get("alt_m", 0.0))
+            x, y = int(round(lat * 1e7)), int(round(lon * 1e7))
+            if cmd == "takeoff":
+                row = (mavlink.MAV_CMD_NAV_TAKEOFF, 0.0, 0.0, 0.0, NAN, 0, 0, alt_rel)
+            elif cmd == "waypoint":
+                row = (mavlink.MAV_CMD_NAV_WAYPOINT, float(it.get("hold_s", 0.0)), float(it.get("radius_m", 0.0)),
+                       0.0, NAN, x, y, alt_rel)
+            elif cmd == "loiter":
+                row = (mavlink.MAV_CMD_NAV_LOITER_TIME, float(it.get("hold_s", 5.0)), 0.0, 0.0, NAN, x, y, alt_rel)
+            elif cmd == "land":
+                row = (mavlink.MAV_CMD_NAV_LAND, 0.0, 0.0, 0.0, NAN, x, y, 0.0)
+            elif cmd == "rtl":
+                row = (mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH, 0.0, 0.0, 0.0, 0.0, 0, 0, 0.0)
+            elif cmd == "speed":
+                row = (mavlink.MAV_CMD_DO_CHANGE_SPEED, 1.0, float(it["speed_m_s"]), -1.0, 0.0, 0, 0, 0.0)
+            else:
+                raise ScenarioError(f"mission item {i}: unknown cmd {cmd!r}")
+            out.append((i, mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT) + row)
+        return out
+
+    # -- the run ---------------------------------------------------------------------------------
+    def run(self) -> RunLog:
+        end = self.sc.duration_us
+        events = list(self.sc.events)
+        i = 0
+        next_stream = None
+        while True:
+            t_event = events[i].t_us if i < len(events) else end
+            t = min(t_event, next_stream if next_stream is not None else end, end)
+            self.d.run_to(t)
+            streamed = False
+            while i < len(events) and events[i].t_us == t:
+                ev = events[i]
+                i += 1
+                starts_stream = ev.action in ("offboard", "trajectory")
+                self._apply(ev)
+                if starts_stream:
+                    next_stream = t + STREAM_PERIOD_US
+                    streamed = True
+                elif ev.action == "offboard_stop":
+                    next_stream = None
+            if self.stream is not None and next_stream is not None and t == next_stream and not streamed:
+                self._send_stream(t)
+                next_stream = t + STREAM_PERIOD_US
+            if self.stream is None:
+                next_stream = None
+            if t >= end and i >= len(events):
+                break
+        sim, fcu = self.d.logs()
+        return RunLog(sim, fcu, self._reference_arrays(sim), self.results, self.d.texts())
+
+    def _reference_arrays(self, sim) -> dict:
+        """The streamed reference held between updates, sampled at the sim's step times."""
+        import numpy as np
+
+        t = sim["t_us"]
+        out = {}
+        if not self.ref["t_us"]:
+            return {k: np.full(len(t), np.nan) for k in ("ref_x", "ref_y", "ref_z", "ref_yaw")}
+        rt = np.array(self.ref["t_us"], dtype=float)
+        idx = np.searchsorted(rt, t, side="right") - 1
+        for k in ("x", "y", "z", "yaw"):
+            vals = np.array(self.ref[k], dtype=float)
+            arr = np.where(idx >= 0, vals[np.clip(idx, 0, None)], np.nan)
+            out[f"ref_{k}"] = arr
+        return out

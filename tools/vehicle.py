@@ -1,0 +1,331 @@
+"""Time control for tests and scripts: a vehicle (sim + fcu processes) you can pause, step and run.
+
+    with SimVehicle(airframe="luukkonen", seed=1) as v:      # starts paused at vehicle time 0
+        v.run_for(1.0)                                       # exactly 250 control periods
+        v.command(MAV_CMD_COMPONENT_ARM_DISARM, 1)
+        v.run_until(lambda v: v.estimate()["alt_m"] > 4.5, timeout_s=20)
+        v.step(10)                                           # exactly 10 x 4 ms
+        print(v.time_s, v.truth(), v.estimate())
+
+Everything goes over MAVLink to the fcu (an extra `udpin` endpoint on a kernel-chosen
+port), which relays the time-control command to the sim: COMMAND_LONG 31010
+(MAV_CMD_USER_1) with param1 = 0 run / 1 pause / 2 step param2 periods, param3 = speed
+factor (NaN keeps it); the final COMMAND_ACK comes when the action is done and carries
+the vehicle time in ms in result_param2. A mavsdk script can send the same command (see
+README). Disturbances for scenarios: COMMAND_LONG 31011 (sim/link.py).
+
+Pausing never changes a flight: the sim is the clock, and a paused lockstep vehicle
+simply does not advance, so a run stepped in pieces is identical to an uninterrupted one.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+
+os.environ.setdefault("MAVLINK20", "1")
+from pymavlink import mavutil  # noqa: E402
+
+from .launcher import ProcessGroup  # noqa: E402
+from .vehicle_spec import VehicleSpec, start_vehicle  # noqa: E402
+
+SIM_CONTROL_CMD = 31010
+SIM_DISTURB_CMD = 31011
+LINK_CONTROL_CMD = 31012  # handled by the fcu: an emulated link down / up / its knobs
+CLIENT_SYSID, CLIENT_COMPID = 250, 191
+m = mavutil.mavlink
+_EARTH_R = 6378137.0
+
+
+class VehicleError(RuntimeError):
+    pass
+
+
+class SimVehicle:
+    def __init__(self, spec: VehicleSpec | None = None, *, start_paused: bool = True, **spec_kw):
+        spec_kw.setdefault("instance", "auto")
+        spec_kw.setdefault("speed", 0.0)
+        self.spec = spec or VehicleSpec(**spec_kw)
+        self.spec.start_paused = start_paused
+        self.spec.mavlink = list(self.spec.mavlink) + ["udpin:127.0.0.1:0"]
+        self._link_name = f"extra{len(self.spec.mavlink) - 1}"
+        self.group = ProcessGroup()
+        self.running = None
+        self.conn = None
+        self.period_us = 4000
+        self.time_us = 0
+        self.paused = start_paused
+        self.sysid = None
+        self._texts: list = []
+
+    # -- life cycle -----------------------------------------------------------------
+    def __enter__(self) -> "SimVehicle":
+        self.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+    def start(self) -> None:
+        try:
+            self.running = start_vehicle(self.spec, self.group)
+            self.sysid = self.running.sysid
+            port = self.running.link_port(self._link_name)
+            self.conn = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=CLIENT_SYSID,
+                                                   source_component=CLIENT_COMPID, dialect="common")
+            if self.spec.signing_key:  # a signing vehicle answers only signed commands (pymavlink signs)
+                from fcu.mavlink.signing import key_from_text
+
+                self.conn.setup_signing(key_from_text(self.spec.signing_key), sign_outgoing=True,
+                                        allow_unsigned_callback=lambda mav, msg_id: True)
+            self.conn.mav.heartbeat_send(m.MAV_TYPE_ONBOARD_CONTROLLER, m.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+            if self.conn.wait_heartbeat(timeout=10) is None:
+                raise VehicleError("no heartbeat from the fcu on its time-control endpoint")
+        except BaseException:
+            self.stop()
+            raise
+
+    def stop(self) -> None:
+        if self.conn is not None:
+            self.conn.close()
+            self.conn = None
+        self.group.stop()
+
+    def check_alive(self) -> None:
+        failure = self.group.poll_failure()
+        if failure:
+            raise VehicleError(failure)
+
+    @property
+    def time_s(self) -> float:
+        return self.time_us / 1e6
+
+    @property
+    def log_dir(self):
+        return self.spec.log_dir
+
+    # -- MAVLink helpers ------------------------------------------------------------------
+    def recv(self, msg_type, timeout_s: float = 5.0, condition=None):
+        """The next message of a type (str or list) from our vehicle, or VehicleError after timeout.
+
+        STATUSTEXTs seen on the way are kept (`texts()`), whatever is being waited for.
+        """
+        types = {msg_type} if isinstance(msg_type, str) else set(msg_type)
+        deadline = time.monotonic() + timeout_s
+        while True:
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                self.check_alive()
+                raise VehicleError(f"no {msg_type} within {timeout_s:.1f} s")
+            msg = self.conn.recv_match(blocking=True, timeout=min(remaining, 0.5))
+            if msg is None:
+                self.check_alive()
+                continue
+            if msg.get_srcSystem() != self.sysid or msg.get_srcComponent() != 1:
+                continue
+            mtype = msg.get_type()
+            if mtype == "STATUSTEXT":
+                self._texts.append((self.time_us / 1e6, msg.severity, msg.text))
+            if mtype in types and (condition is None or condition(msg)):
+                return msg
+
+    def texts(self) -> list:
+        """STATUSTEXTs received so far: (vehicle time s when seen, severity, text)."""
+        return list(self._texts)
+
+    def command(self, command: int, *params, timeout_s: float = 5.0) -> int:
+        """COMMAND_LONG to the vehicle; returns the final MAV_RESULT (IN_PROGRESS extends the wait)."""
+        p = [float(v) for v in params] + [math.nan] * (7 - len(params))
+        confirmation = 0
+        deadline = time.monotonic() + timeout_s
+        while True:
+            self.conn.mav.command_long_send(self.sysid, 1, command, confirmation, *p)
+            try:
+                ack = self.recv("COMMAND_ACK", min(1.0, max(0.05, deadline - time.monotonic())),
+                                lambda a: a.command == command and a.result != m.MAV_RESULT_IN_PROGRESS)
+            except VehicleError:
+                if time.monotonic() >= deadline:
+                    raise VehicleError(f"command {command}: no final COMMAND_ACK within {timeout_s:.1f} s")
+                confirmation = min(255, confirmation + 1)
+                continue
+            self._last_ack = ack
+            return ack.result
+
+    def command_int(self, command: int, frame: int, p1, p2, p3, p4, x: int, y: int, z: float,
+                    timeout_s: float = 5.0) -> int:
+        """COMMAND_INT (e.g. DO_REPOSITION); returns the MAV_RESULT."""
+        self.conn.mav.command_int_send(self.sysid, 1, frame, command, 0, 0, float(p1), float(p2), float(p3),
+                                       float(p4), int(x), int(y), float(z))
+        return self.recv("COMMAND_ACK", timeout_s, lambda a: a.command == command).result
+
+    def _sim_control(self, action: int, n: float = math.nan, speed: float = math.nan, timeout_s: float = 10.0) -> None:
+        result = self.command(SIM_CONTROL_CMD, action, n, speed, timeout_s=timeout_s)
+        if result != m.MAV_RESULT_ACCEPTED:
+            raise VehicleError(f"time control (action {action}) refused: MAV_RESULT {result}")
+
+    # -- time control -----------------------------------------------------------------------
+    def pause(self) -> None:
+        self._sim_control(1)
+        self.paused = True
+        self.time_us = self._last_ack.result_param2 * 1000
+
+    def resume(self) -> None:
+        self._sim_control(0)
+        self.paused = False
+
+    def set_speed(self, factor: float) -> None:
+        self.command(SIM_CONTROL_CMD, math.nan, math.nan, float(factor))
+        self.spec.speed = factor
+
+    def step(self, n: int = 1) -> None:
+        """Exactly n control periods (vehicle time advances by n x 4 ms), then paused."""
+        if n < 0:
+            raise ValueError("step(n) needs n >= 0")
+        # Generous wall budget: n periods at the pacing speed (or, as fast as possible, at >= 2x).
+        vehicle_s = n * self.period_us / 1e6
+        budget = 10.0 + 1.5 * vehicle_s / (self.spec.speed if self.spec.speed > 0 else 2.0)
+        self._sim_control(2, float(n), timeout_s=budget)
+        self.paused = True
+        self.time_us += n * self.period_us
+        reported_ms = self._last_ack.result_param2
+        if abs(reported_ms * 1000 - self.time_us) >= 1000:
+            raise VehicleError(f"vehicle time {reported_ms} ms, expected {self.time_us / 1000:.0f} ms")
+
+    def run_for(self, seconds: float) -> None:
+        self.step(int(round(seconds * 1e6 / self.period_us)))
+
+    def run_to(self, t_us: int) -> None:
+        """Advance to vehicle time t_us (a multiple of the period), paused there."""
+        n = (t_us - self.time_us) // self.period_us
+        if n > 0:
+            self.step(n)
+
+    def run_until(self, condition, timeout_s: float, chunk_periods: int = 25) -> float:
+        """Step in chunks until `condition(self)` holds (or the vehicle time `condition` in s is reached).
+
+        `timeout_s` is in vehicle seconds (deterministic); returns the vehicle time in s.
+        """
+        if not callable(condition):
+            self.run_to(int(round(float(condition) * 1e6)))
+            return self.time_s
+        end = self.time_us + int(timeout_s * 1e6)
+        while not condition(self):
+            if self.time_us >= end:
+                raise VehicleError(f"condition not met within {timeout_s} s of vehicle time")
+            self.step(min(chunk_periods, max(1, (end - self.time_us) // self.period_us)))
+        return self.time_s
+
+    # -- disturbances -------------------------------------------------------------------------
+    def set_wind(self, wind_ned_m_s, gust_std_m_s: float = 0.0) -> None:
+        n, e, d = wind_ned_m_s
+        if self.command(SIM_DISTURB_CMD, 1, n, e, d, gust_std_m_s) != m.MAV_RESULT_ACCEPTED:
+            raise VehicleError("wind refused")
+
+    def set_fault(self, fault_id: int, value: float) -> None:
+        if self.command(SIM_DISTURB_CMD, 2, fault_id, value) != m.MAV_RESULT_ACCEPTED:
+            raise VehicleError(f"fault {fault_id} refused")
+
+    # -- the communication link (an emulated one: a link spec on the fcu side) --------------------
+    def link_index(self, name: str) -> int:
+        """The fcu's number for a link by name (api, gcs, extra0, ...), as COMMAND 31012 wants it."""
+        names = list(self.running.fcu_ready["links"])
+        if name not in names:
+            raise VehicleError(f"no link {name!r} (links: {', '.join(names)})")
+        return names.index(name)
+
+    def _link_control(self, name: str, action: int, *params) -> None:
+        result = self.command(LINK_CONTROL_CMD, action, self.link_index(name), *params)
+        if result != m.MAV_RESULT_ACCEPTED:
+            raise VehicleError(f"link control {action} on {name} refused: MAV_RESULT {result}")
+
+    def link_down(self, name: str, seconds: float | None = None) -> None:
+        """Take an emulated link down (for `seconds` of vehicle time, or until link_up)."""
+        self._link_control(name, 1, 0.0 if seconds is None else float(seconds))
+
+    def link_up(self, name: str) -> None:
+        self._link_control(name, 0)
+
+    def link_set(self, name: str, *, loss=math.nan, burst=math.nan, latency_ms=math.nan, jitter_ms=math.nan,
+                 baud=math.nan) -> None:
+        """Change an emulated link's knobs at run time (NaN keeps a value)."""
+        self._link_control(name, 2, loss, burst, latency_ms, jitter_ms, baud)
+
+    # -- inputs a companion computer would send ---------------------------------------------------
+    def offboard_local(self, pos_ned_m, vel_ned_m_s, yaw_rad) -> None:
+        """SET_POSITION_TARGET_LOCAL_NED (LOCAL_NED): position, velocity (NaN = unused) and yaw."""
+        mask = (1 << 6) | (1 << 7) | (1 << 8) | (1 << 11)  # no acceleration, no yaw rate
+        if any(math.isnan(v) for v in vel_ned_m_s):
+            mask |= (1 << 3) | (1 << 4) | (1 << 5)
+            vel_ned_m_s = (0.0, 0.0, 0.0)
+        if math.isnan(yaw_rad):
+            mask |= 1 << 10
+            yaw_rad = 0.0
+        self.conn.mav.set_position_target_local_ned_send(self.time_us // 1000, self.sysid, 1, m.MAV_FRAME_LOCAL_NED,
+                                                         mask, *pos_ned_m, *vel_ned_m_s, 0, 0, 0, yaw_rad, 0)
+
+    def upload_mission(self, items, timeout_s: float = 10.0) -> None:
+        """The MAVLink mission protocol (client side): MISSION_COUNT, answer each request, final ACK.
+
+        `items`: tuples (seq, frame, command, p1, p2, p3, p4, x, y, z).
+        """
+        n = len(items)
+        self.conn.mav.mission_count_send(self.sysid, 1, n, m.MAV_MISSION_TYPE_MISSION)
+        deadline = time.monotonic() + timeout_s
+        while True:
+            msg = self.recv(["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"],
+                            max(0.1, deadline - time.monotonic()))
+            if msg.get_type() == "MISSION_ACK":
+                if msg.type != m.MAV_MISSION_ACCEPTED:
+                    raise VehicleError(f"mission upload refused: MAV_MISSION_RESULT {msg.type}")
+                return
+            seq, frame, cmd, p1, p2, p3, p4, x, y, z = items[msg.seq]
+            self.conn.mav.mission_item_int_send(self.sysid, 1, seq, frame, cmd, 0, 1, p1, p2, p3, p4, x, y, z,
+                                                m.MAV_MISSION_TYPE_MISSION)
+
+    # -- state ------------------------------------------------------------------------------------
+    def request(self, msg_name: str, timeout_s: float = 5.0):
+        """REQUEST_MESSAGE and the answer (the vehicle's current value of that message)."""
+        msg_id = getattr(m, f"MAVLINK_MSG_ID_{msg_name}")
+        self.conn.recv_match(type=msg_name, blocking=False)  # drop a stale one queued before the request
+        self.conn.mav.command_long_send(self.sysid, 1, m.MAV_CMD_REQUEST_MESSAGE, 0, msg_id, 0, 0, 0, 0, 0, 0)
+        return self.recv(msg_name, timeout_s)
+
+    def truth(self) -> dict:
+        """The sim's ground truth (HIL_STATE_QUATERNION relayed by the fcu), with NED relative to home."""
+        t = self.request("HIL_STATE_QUATERNION")
+        lat, lon, alt = t.lat * 1e-7, t.lon * 1e-7, t.alt * 1e-3
+        h = self.spec.home
+        n = math.radians(lat - h[0]) * _EARTH_R
+        e = math.radians(lon - h[1]) * _EARTH_R * math.cos(math.radians(h[0]))
+        return {"time_us": t.time_usec, "lat_deg": lat, "lon_deg": lon, "alt_amsl_m": alt,
+                "pos_ned_m": (n, e, h[2] - alt), "alt_m": alt - h[2], "q_wxyz": tuple(t.attitude_quaternion),
+                "rates_frd_rad_s": (t.rollspeed, t.pitchspeed, t.yawspeed),
+                "vel_ned_m_s": (t.vx * 0.01, t.vy * 0.01, t.vz * 0.01)}
+
+    def estimate(self) -> dict:
+        """The firmware's estimate now: local position/velocity, attitude, relative altitude."""
+        lp = self.request("LOCAL_POSITION_NED")
+        att = self.request("ATTITUDE")
+        gp = self.request("GLOBAL_POSITION_INT")
+        return {"pos_ned_m": (lp.x, lp.y, lp.z), "vel_ned_m_s": (lp.vx, lp.vy, lp.vz),
+                "euler_rad": (att.roll, att.pitch, att.yaw), "alt_m": gp.relative_alt * 1e-3,
+                "time_boot_ms": lp.time_boot_ms}
+
+    def status(self) -> dict:
+        hb = self.request("HEARTBEAT")
+        ext = self.request("EXTENDED_SYS_STATE")
+        return {"armed": bool(hb.base_mode & m.MAV_MODE_FLAG_SAFETY_ARMED), "custom_mode": hb.custom_mode,
+                "landed_state": ext.landed_state, "system_status": hb.system_status}
+
+    def set_param(self, name: str, value, timeout_s: float = 5.0):
+        """PARAM_SET (PX4 bytewise encoding for INT32) and the echoed value."""
+        import struct
+
+        if isinstance(value, int):
+            raw = struct.unpack("<f", struct.pack("<i", value))[0]
+            ptype = m.MAV_PARAM_TYPE_INT32
+        else:
+            raw, ptype = float(value), m.MAV_PARAM_TYPE_REAL32
+        self.conn.mav.param_set_send(self.sysid, 1, name.encode(), raw, ptype)
+        return self.recv("PARAM_VALUE", timeout_s, lambda p: p.param_id == name)
