@@ -47,6 +47,7 @@ class Firmware:
         self.sensor = None
         self.gps = None
         self._gps_pending = None
+        self._battery_pending = None
         self.truth = None
         self.last_mag_us = -1
         self.last_baro_us = -1
@@ -87,14 +88,18 @@ class Firmware:
         if s.fields_updated & BARO_BITS:
             self.last_baro_us = s.time_us
 
+    # GPS and battery samples belong to the sensor sample that follows them on the link:
+    # they wait in a slot the next tick consumes, and a repeated sample (the sim re-offering a
+    # cycle) discards them (`drop_pending`), so a re-sent cycle is never applied twice.
     def on_gps(self, g) -> None:
-        self.gps = g
         self._gps_pending = g
 
     def on_battery(self, b) -> None:
-        if b.time_us <= 0:
-            b.time_us = self.time_us
-        self.battery = self.battery_est.update(b)
+        self._battery_pending = b
+
+    def drop_pending(self) -> None:
+        self._gps_pending = None
+        self._battery_pending = None
 
     def on_truth(self, m) -> None:
         self.truth = m
@@ -183,8 +188,14 @@ class Firmware:
         if s is None:
             return
         if self._gps_pending is not None:
+            self.gps = self._gps_pending
             self.estimator.update_gps(self._gps_pending)
             self._gps_pending = None
+        if self._battery_pending is not None:
+            b = self._battery_pending
+            b.time_us = t_us
+            self.battery = self.battery_est.update(b)
+            self._battery_pending = None
         est = self.estimator.update_imu(s)
         if self.use_truth and self.truth is not None:
             est = self._truth_estimate(est)

@@ -29,12 +29,12 @@ from .mavlink.dialect import mavlink
 from .mavlink.endpoint import Endpoint
 from .mavlink.linkemu import LinkConfig
 from .mavlink.hil import battery_from_hil, gps_from_hil, sensor_from_fields, sensor_from_hil
-from .mavlink.transport import TransportError
+from iolib.transport import TransportError
 from .mavlink.commands import SIM_COMMANDS
 from .mavlink.vehicle import VehicleInterface
 from .params import ParamError, ParamRegistry
 
-from mavfast import Decoder, Encoder
+from iolib.fast import Decoder, Encoder
 from .scheduler import Scheduler
 
 EXIT_PEER_LOST = 3
@@ -125,10 +125,10 @@ class FcuProcess:
         # Links.
         hil_url = args.hil or f"udpout:127.0.0.1:{HIL_BASE_PORT + args.instance}"
         self.hil = Endpoint.open("hil", hil_url, self.sysid, 1, self.tlog)
-        # The hot pair on the fast path (mavfast, byte-identical to pymavlink); the rest via pymavlink.
+        # The hot pair on the fast path (iolib.fast, byte-identical to pymavlink); the rest via pymavlink.
         self._sensor_dec = Decoder(mavlink.MAVLink_hil_sensor_message)
         self._controls_enc = Encoder(mavlink.MAVLink_hil_actuator_controls_message, self.hil.mav)
-        self._hil_sock = getattr(self.hil.transport, "sock", None)  # UDP: read datagram by datagram
+
         links = []
         if not args.no_api_link:
             links.append(Endpoint.open("api", f"udpout:127.0.0.1:{API_BASE_PORT + args.instance}", self.sysid, 1, self.tlog))
@@ -143,7 +143,7 @@ class FcuProcess:
         self.vehicle.add_tasks(self.sched)
         self.steplog = None
         if self.log_dir:
-            from .steplog import StepLog
+            from iolib.steplog import StepLog
 
             self.steplog = StepLog(os.path.join(self.log_dir, "fcu_steps.bin"), self.fw.LOG_COLUMNS,
                                    {"sysid": self.sysid, "airframe": args.airframe_name})
@@ -180,6 +180,7 @@ class FcuProcess:
         t = sample.time_us
         if t == self.last_sensor_t and self.last_controls_bytes is not None:
             self.stats["duplicates"] += 1
+            self.fw.drop_pending()  # the GPS / battery the sim re-sent with it were applied already
             self.hil.send_bytes(self.last_controls_bytes)
             return
         if t < self.last_sensor_t:
@@ -192,29 +193,20 @@ class FcuProcess:
             self.t_us = t
             self.sched.run(t)
 
-    def _hil_datagrams(self) -> list:
-        sock = self._hil_sock
-        if sock is None:  # a serial line: a byte stream
-            data = self.hil.transport.recv()
-            return [data] if data else []
-        chunks = []
-        while True:
-            try:
-                chunks.append(sock.recv(65535))
-            except (BlockingIOError, InterruptedError):
-                return chunks
-            except ConnectionRefusedError:
-                continue
-
     def _service_hil(self) -> None:
         ep = self.hil
-        chunks = self._hil_datagrams()
+        t = ep.transport
+        if t.datagram:
+            chunks = t.recv_datagrams()
+        else:  # a serial line: a byte stream
+            data = t.recv()
+            chunks = [data] if data else []
         if not chunks:
             return
         self.last_hil_rx = time.monotonic()
         for data in chunks:
             ep.stats.rx_bytes += len(data)
-            if self._hil_sock is not None and ep.mav.buf_len() == 0:
+            if t.datagram and ep.mav.buf_len() == 0:
                 f = self._sensor_dec.fields(data)
                 if f is not None:
                     ep.stats.rx_msgs += 1
@@ -238,7 +230,7 @@ class FcuProcess:
                 fw.on_truth(m)
                 self.vehicle.on_truth(m)
             elif mid == mavlink.MAVLINK_MSG_ID_BATTERY_STATUS:
-                fw.on_battery(battery_from_hil(m, self.t_us))
+                fw.on_battery(battery_from_hil(m))
             elif mid == mavlink.MAVLINK_MSG_ID_COMMAND_ACK:
                 if m.command in SIM_COMMANDS:
                     self.vehicle.on_sim_ack(m)

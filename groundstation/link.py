@@ -258,7 +258,7 @@ class Link:
 
     def _write(self, buf: bytes) -> None:
         try:
-            self.transport.write(buf)
+            self.transport.send(buf)
         except (OSError, ValueError) as e:
             self.error = f"send failed: {e}"
             raise LinkError(self.error) from None

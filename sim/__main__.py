@@ -53,16 +53,16 @@ def emit(event: dict) -> None:
 
 
 def open_link(args):
-    from .link import open_hil_transport, UdpServer
+    from .link import open_hil_transport, udp_server
 
     if args.instance != "auto":
         inst = int(args.instance)
         if args.hil:
             return open_hil_transport(args.hil), inst, None
-        return UdpServer("127.0.0.1", HIL_BASE_PORT + inst), inst, None
+        return udp_server("127.0.0.1", HIL_BASE_PORT + inst), inst, None
     for inst in range(0, 256):  # bind is the test: whoever binds 4560+N owns instance N
         try:
-            claim = UdpServer("127.0.0.1", HIL_BASE_PORT + inst)
+            claim = udp_server("127.0.0.1", HIL_BASE_PORT + inst)
         except OSError:
             continue
         if args.hil:  # a serial HIL link: keep the UDP port bound as the instance's claim
@@ -87,7 +87,7 @@ def run(args) -> int:
     from .airframe import load_airframe
     from .link import SimLink, STATE_LOG_COLUMNS
     from .plant import Plant, PlantConfig
-    from .steplog import StepLog
+    from iolib.steplog import StepLog
 
     lat, lon, alt = _floats(args.home, 3, "home")
     wind = _floats(args.wind, 3, "wind")

@@ -33,15 +33,14 @@ and a message naming it: never a hang.
 from __future__ import annotations
 
 import math
-import os
 import select
-import socket
 import sys
 import time
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from mavfast import Decoder, Encoder
+from iolib.fast import Decoder, Encoder
+from iolib.transport import UdpIn, open_transport
 
 SIM_CONTROL_CMD = 31010  # MAV_CMD_USER_1: time control
 SIM_DISTURB_CMD = 31011  # MAV_CMD_USER_2: wind / faults (scenarios)
@@ -62,108 +61,20 @@ class PeerLost(RuntimeError):
     pass
 
 
-class UdpServer:
-    """Binds HOST:PORT (0 = kernel's choice) and talks to whoever sent last (the fcu)."""
-
-    def __init__(self, host: str, port: int):
-        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.sock.bind((host, port))
-        self.port = self.sock.getsockname()[1]
-        self.peer = None
-        self.sock.setblocking(False)
-        self.description = f"udp:{host}:{self.port}"
-
-    def fileno(self) -> int:
-        return self.sock.fileno()
-
-    datagrams = True
-
-    def recv_all(self) -> list:
-        """Every datagram waiting now."""
-        chunks = []
-        while True:
-            try:
-                data, addr = self.sock.recvfrom(65535)
-            except (BlockingIOError, InterruptedError):
-                break
-            except ConnectionRefusedError:
-                continue
-            if addr != self.peer:
-                self.peer = addr
-                self.sock.connect(addr)  # send() to a connected socket skips the address lookup
-            chunks.append(data)
-        return chunks
-
-    def recv(self) -> bytes:
-        return b"".join(self.recv_all())
-
-    def send(self, data: bytes) -> None:
-        if self.peer is None:
-            return
-        try:
-            self.sock.send(data)
-        except (BlockingIOError, ConnectionRefusedError, InterruptedError):
-            pass
-
-
-class SerialPort:
-    """A serial device (e.g. one end of `fcuemu vserial`) opened with pyserial."""
-
-    def __init__(self, device: str, baud: int):
-        import serial
-
-        try:
-            self.port_obj = serial.Serial(device, baudrate=baud, timeout=0, write_timeout=None)
-        except (serial.SerialException, OSError) as e:
-            raise OSError(f"cannot open serial port {device}: {e}") from None
-        self.fd = self.port_obj.fileno()
-        self.port = None
-        self.description = f"serial:{device}:{baud}"
-
-    datagrams = False
-
-    def fileno(self) -> int:
-        return self.fd
-
-    def recv_all(self) -> list:
-        data = self.recv()
-        return [data] if data else []
-
-    def recv(self) -> bytes:
-        chunks = []
-        while True:
-            try:
-                data = os.read(self.fd, 4096)
-            except (BlockingIOError, InterruptedError):
-                break
-            except OSError:
-                break
-            if not data:
-                break
-            chunks.append(data)
-        return b"".join(chunks)
-
-    def send(self, data: bytes) -> None:
-        view = memoryview(data)
-        while view:
-            try:
-                view = view[os.write(self.fd, view):]
-            except BlockingIOError:
-                select.select([], [self.fd], [], 0.05)
-
-
 def open_hil_transport(url: str):
-    """`udp:HOST:PORT` (bind; the default) or `serial:DEVICE[:BAUD]`."""
+    """`udp:HOST:PORT` (bound here; port 0 = the kernel picks) or `serial:DEVICE[:BAUD]`."""
     scheme, _, rest = url.partition(":")
-    if scheme == "serial":
-        device, sep, baud = rest.rpartition(":")
-        if not sep or not baud.isdigit():
-            device, baud = rest, "921600"
-        return SerialPort(device, int(baud))
     if scheme in ("udp", "udpin"):
         host, _, port = rest.rpartition(":")
-        return UdpServer(host or "127.0.0.1", int(port))
+        return udp_server(host or "127.0.0.1", int(port))
+    if scheme == "serial":
+        return open_transport(url, default_baud=921600)
     raise ValueError(f"bad HIL link URL {url!r}: use udp:HOST:PORT or serial:DEVICE:BAUD")
+
+
+def udp_server(host: str, port: int) -> UdpIn:
+    """The sim's end of a UDP HIL link: bound here, talking to whoever (the fcu) sent last."""
+    return UdpIn(host, port, single_peer=True)
 
 
 class SimLink:
@@ -177,7 +88,7 @@ class SimLink:
         self.t = transport
         self.mav = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=SIM_COMPID)
         self.mav.robust_parsing = True
-        # The hot pair on the fast path (mavfast); everything else through pymavlink.
+        # The hot pair on the fast path (iolib.fast); everything else through pymavlink.
         self._sensor_enc = Encoder(mavlink.MAVLink_hil_sensor_message, self.mav)
         self._controls_dec = Decoder(mavlink.MAVLink_hil_actuator_controls_message)
         self.speed = speed
@@ -222,7 +133,7 @@ class SimLink:
             parts.append(mavlink.MAVLink_battery_status_message(*battery_fields(p.battery_reading())).pack(mav))
             mav.seq = (mav.seq + 1) & 0xFF
         sensor = self._sensor_enc.pack(*hil_sensor_fields(p.sample_sensors()))
-        if not self.t.datagrams:
+        if not self.t.datagram:
             return [b"".join(parts) + sensor]
         return [b"".join(parts), sensor] if parts else [sensor]
 
@@ -264,14 +175,18 @@ class SimLink:
             r, _, _ = select.select([self.t], [], [], wait_s)
             if not r:
                 return False
-        chunks = self.t.recv_all()
+        if self.t.datagram:
+            chunks = self.t.recv_datagrams()
+        else:
+            data = self.t.recv()
+            chunks = [data] if data else []
         if not chunks:
             return False
         self.last_rx_wall = time.monotonic()
         got = False
         mav = self.mav
         for data in chunks:
-            if self.t.datagrams and mav.buf_len() == 0:
+            if self.t.datagram and mav.buf_len() == 0:
                 f = self._controls_dec.fields(data)  # time_usec, controls, mode, flags
                 if f is not None:
                     got |= self._controls(f[0], f[1], f[2])

@@ -1,8 +1,8 @@
 """The architecture's import contracts: processes couple only through MAVLink.
 
 sim never imports fcu, groundstation or tools; fcu never imports sim, groundstation
-or tools; groundstation imports neither fcu, sim nor tools; mavfast (a codec library both
-processes use, like pymavlink) imports none of them. Checked on the source
+or tools; groundstation imports neither fcu, sim nor tools; iolib (the I/O library all
+three programs use, like pymavlink) imports none of them. Checked on the source
 (every import statement, including ones inside functions), so a violation fails
 here even if no test happens to execute it.
 """
@@ -17,7 +17,7 @@ FORBIDDEN = {
     "sim": {"fcu", "groundstation", "tools"},
     "fcu": {"sim", "groundstation", "tools"},
     "groundstation": {"fcu", "sim", "tools"},
-    "mavfast": {"fcu", "sim", "groundstation", "tools"},
+    "iolib": {"fcu", "sim", "groundstation", "tools"},
 }
 
 

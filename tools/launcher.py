@@ -64,6 +64,7 @@ class ProcessGroup:
         self._stderr = stderr
         self._lock = threading.Lock()
         self._exit_events: "queue.Queue[str]" = queue.Queue()
+        self._cleanups: list = []
 
     def __enter__(self):
         return self
@@ -150,6 +151,12 @@ class ProcessGroup:
         # Reap group members that outlived their leader (none expected).
         for c in self.children.values():
             _signal_group(c.proc, signal.SIGKILL)
+        while self._cleanups:
+            self._cleanups.pop()()
+
+    def on_stop(self, fn) -> None:
+        """Run `fn` once the children are gone (e.g. remove their scratch directory)."""
+        self._cleanups.append(fn)
 
 
 def _signal_group(proc: subprocess.Popen, sig: int) -> None:

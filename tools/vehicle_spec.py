@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import sys
 import tempfile
 from dataclasses import dataclass, field
@@ -159,6 +160,7 @@ def start_vehicle(spec: VehicleSpec, group: ProcessGroup | None = None, ready_ti
     """Start (vserial,) sim and fcu; return once both report ready. On failure everything is stopped."""
     group = group or ProcessGroup()
     tmpdir = tempfile.mkdtemp(prefix="fcuemu-")
+    group.on_stop(lambda: shutil.rmtree(tmpdir, ignore_errors=True))
     try:
         defaults = fcu_defaults_file(spec, tmpdir)
         if spec.log_dir:

@@ -24,9 +24,8 @@ from dataclasses import dataclass
 
 from .dialect import mavlink
 from .linkemu import parse_link_spec, split_url
-from .transport import open_transport
+from iolib.transport import open_transport
 
-_DATAGRAM_KINDS = ("udpin", "udpout")
 
 
 @dataclass(slots=True)
@@ -70,7 +69,7 @@ class Endpoint:
         self.mav.robust_parsing = True
         self.stats = LinkStats()
         self.tlog = tlog  # callable(bytes) that records every frame, or None
-        self.datagram = getattr(transport, "kind", "") in _DATAGRAM_KINDS
+        self.datagram = getattr(transport, "datagram", False)
         self._bad_run = 0  # bytes of the current stretch of garbage, not yet counted
         self.link_spec = None  # linkemu.LinkSpec from `URL;spec`, or None
 

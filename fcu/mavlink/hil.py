@@ -18,7 +18,7 @@ def sensor_from_hil(m) -> SensorSample:
 
 
 def sensor_from_fields(f) -> SensorSample:
-    """The same from HIL_SENSOR's fields in pymavlink's constructor order (the mavfast path):
+    """The same from HIL_SENSOR's fields in pymavlink's constructor order (the iolib.fast path):
     time_usec, xacc..zacc, xgyro..zgyro, xmag..zmag, abs_pressure, diff_pressure, pressure_alt,
     temperature, fields_updated, id."""
     return SensorSample(f[0], (f[1], f[2], f[3]), (f[4], f[5], f[6]), (f[7], f[8], f[9]), f[10], f[12], f[13], f[14])
@@ -29,6 +29,7 @@ def gps_from_hil(m) -> GpsSample:
                      (m.vn * 0.01, m.ve * 0.01, m.vd * 0.01), m.satellites_visible)
 
 
-def battery_from_hil(m, time_us: int) -> BatterySample:
+def battery_from_hil(m) -> BatterySample:
+    """BATTERY_STATUS carries no time: the firmware stamps it with the sensor sample it precedes."""
     v = m.voltages[0] * 1e-3 if m.voltages[0] != 65535 else math.nan
-    return BatterySample(time_us, v, m.current_battery * 0.01)
+    return BatterySample(0, v, m.current_battery * 0.01)

@@ -174,23 +174,24 @@ def test_link_down_longer_than_com_dl_loss_t_in_flight_returns_and_the_user_take
         ack = ctl.command(LINK_CONTROL, 1, index, 8.0)  # down for 8 vehicle seconds
         assert ack.result == m.MAV_RESULT_ACCEPTED
         t_down = ctl.last_boot_ms
-        ctl.expect("HEARTBEAT", 10.0, lambda h: h.get_srcComponent() == 1 and h.custom_mode == _mode(AUTO, RTL),
+        # Wall-clock bounds are generous (a loaded CI machine slows lockstep); the checks are in vehicle time.
+        ctl.expect("HEARTBEAT", 30.0, lambda h: h.get_srcComponent() == 1 and h.custom_mode == _mode(AUTO, RTL),
                    "RTL after the data link loss")
         dt = (ctl.last_boot_ms - t_down) / 1000.0
         # The last heartbeat through came up to one heartbeat period (1 vehicle s) before the link went down.
         assert 4.0 <= dt <= 6.5, f"RTL {dt:.2f} vehicle s after the link went down (COM_DL_LOSS_T 5 s)"
         ctl.text("Connection to ground station lost")
-        ctl.text("Data link regained", 10.0)
+        ctl.text("Data link regained", 30.0)
         t_back = ctl.last_boot_ms
         assert 7.5 <= (t_back - t_down) / 1000.0 <= 9.5
         # The link is back, the vehicle stays in RTL until the user says otherwise ...
-        ctl.expect("HEARTBEAT", 5.0, lambda h: h.get_srcComponent() == 1 and ctl.last_boot_ms > t_back + 1500)
-        still = ctl.expect("HEARTBEAT", 3.0, lambda h: h.get_srcComponent() == 1)
+        ctl.expect("HEARTBEAT", 15.0, lambda h: h.get_srcComponent() == 1 and ctl.last_boot_ms > t_back + 1500)
+        still = ctl.expect("HEARTBEAT", 10.0, lambda h: h.get_srcComponent() == 1)
         assert still.custom_mode == _mode(AUTO, RTL) and still.base_mode & 128
         # ... who takes it back over the link that was lost.
         ack = gcs_link.command(m.MAV_CMD_DO_SET_MODE, m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, AUTO, LOITER, timeout=10)
         assert ack.result == m.MAV_RESULT_ACCEPTED
-        ctl.expect("HEARTBEAT", 5.0, lambda h: h.get_srcComponent() == 1 and h.custom_mode == _mode(AUTO, LOITER),
+        ctl.expect("HEARTBEAT", 15.0, lambda h: h.get_srcComponent() == 1 and h.custom_mode == _mode(AUTO, LOITER),
                    "Hold on the user's command")
         print(f"\nlink down at {t_down / 1000:.1f} s (vehicle): RTL after {dt:.2f} s, link back after "
               f"{(t_back - t_down) / 1000:.2f} s, Hold again only on the user's command")

@@ -51,3 +51,44 @@ def test_mil_equals_pil_bit_for_bit():
     sc = _short_hover(duration_s=5.0)
     mil = ScenarioRunner(sc, MilDriver(sc)).run()
     assert_identical(mil, _pil(sc))
+
+
+def test_a_stalled_fcu_and_re_sent_cycles_do_not_change_the_flight():
+    """An overloaded machine: the fcu freezes for longer than the sim's re-send interval,
+    so the sim re-offers whole cycles (GPS, battery, sensor); the flight must not change."""
+    import os
+    import signal
+    import threading
+    import time
+
+    sc = _short_hover(duration_s=8.0)
+    calm = _pil(sc)
+    d = PilDriver(sc)
+    fcu_pid = d.v.group.children["fcu"].pid
+    stop = threading.Event()
+
+    def stall():
+        try:
+            while not stop.is_set():
+                os.kill(fcu_pid, signal.SIGSTOP)
+                time.sleep(0.12)  # > RESEND_S (0.1 s): the sim re-sends the cycle
+                os.kill(fcu_pid, signal.SIGCONT)
+                time.sleep(0.03)
+        except ProcessLookupError:  # the run ended and the vehicle was stopped
+            pass
+
+    t = threading.Thread(target=stall, daemon=True)
+    t.start()
+    try:
+        stormy = ScenarioRunner(sc, d).run()
+    finally:
+        stop.set()
+        t.join()
+        try:
+            os.kill(fcu_pid, signal.SIGCONT)
+        except ProcessLookupError:
+            pass
+        d.stop()
+    resends = (d.summaries().get("sim") or {}).get("resends", 0)
+    assert resends > 3, f"the stalls caused only {resends} re-sends"
+    assert_identical(calm, stormy)

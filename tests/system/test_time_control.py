@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from tools.steplog import read
+from iolib.steplog import read
 from tools.vehicle import SimVehicle, m
 
 

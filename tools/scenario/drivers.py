@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 import os
-import struct
+import shutil
 import tempfile
 
 from pymavlink.dialects.v20 import common as mavlink
@@ -19,7 +19,7 @@ from fcu.mission.store import MissionItem
 from fcu.topics import NAN, TrajectorySetpoint
 
 from ..mil import MilVehicle
-from ..steplog import read as read_steplog
+from iolib.steplog import read as read_steplog
 from ..vehicle import SimVehicle, VehicleError
 from ..vehicle_spec import VehicleSpec
 from .format import Scenario
@@ -84,6 +84,9 @@ class PilDriver:
         links to clients, baud); the scenario's airframe, seed, home, noise, wind and parameters win."""
         p = sc.all_params()
         p.update(params or {})
+        # Without a log directory of the caller's, the step logs live in a scratch directory
+        # that goes once they have been read (logs()).
+        self._scratch = log_dir is None
         self.log_dir = log_dir or tempfile.mkdtemp(prefix=f"fcuemu-pil-{sc.name}-")
         spec = spec or VehicleSpec(instance="auto", speed=speed, link=link, peer_timeout_s=peer_timeout_s,
                                    api_link=False, gcs_link=False)
@@ -129,8 +132,12 @@ class PilDriver:
 
     def logs(self):
         self.stop()
-        return (read_steplog(os.path.join(self.log_dir, "sim_states.bin")),
-                read_steplog(os.path.join(self.log_dir, "fcu_steps.bin")))
+        try:
+            return (read_steplog(os.path.join(self.log_dir, "sim_states.bin")),
+                    read_steplog(os.path.join(self.log_dir, "fcu_steps.bin")))
+        finally:
+            if self._scratch:
+                shutil.rmtree(self.log_dir, ignore_errors=True)
 
     def texts(self) -> list:
         return self._texts

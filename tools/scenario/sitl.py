@@ -43,7 +43,8 @@ def fly(spec, scenario_name: str, seed_given: bool, airframe_given: bool, durati
     if s.get("tasks"):
         overruns = {n: t["overruns"] for n, t in s["tasks"].items() if t["overruns"]}
         print(f"  fcu real-time factor {s.get('rtf', 0):.1f}x; task overruns: {overruns or 'none'}")
-    print(f"  logs: {driver.log_dir}")
+    if spec.log_dir:
+        print(f"  logs: {spec.log_dir}")
     ok = all(r.passed for r in results) and all(res == 0 for _, _, res in run.command_results)
     print("PASS" if ok else "FAIL")
     return 0 if ok else 1

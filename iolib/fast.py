@@ -1,4 +1,4 @@
-"""Encoder / Decoder for one MAVLink 2 message type (see the package docstring)."""
+"""The fast path for the hot HIL messages: Encoder / Decoder for one MAVLink 2 message type (README.md)."""
 
 from __future__ import annotations
 
