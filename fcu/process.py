@@ -196,27 +196,37 @@ class FcuProcess:
     def _service_hil(self) -> None:
         ep = self.hil
         t = ep.transport
-        if t.datagram:
-            chunks = t.recv_datagrams()
-        else:  # a serial line: a byte stream
+        if not t.datagram:  # a serial line: a byte stream, all through pymavlink
             data = t.recv()
-            chunks = [data] if data else []
-        if not chunks:
+            if data:
+                self.last_hil_rx = time.monotonic()
+                ep.stats.rx_bytes += len(data)
+                msgs = ep.parse(data)
+                if msgs:
+                    self._on_hil(msgs)
             return
-        self.last_hil_rx = time.monotonic()
-        for data in chunks:
+        # UDP: datagram by datagram; the sensor sample ends a cycle's input (GPS / battery / truth
+        # come before it), so stop reading there rather than pay for a read that finds nothing.
+        got = False
+        while True:
+            data = t.recv_nowait()
+            if data is None:
+                break
+            got = True
             ep.stats.rx_bytes += len(data)
-            if t.datagram and ep.mav.buf_len() == 0:
+            if ep.mav.buf_len() == 0:
                 f = self._sensor_dec.fields(data)
                 if f is not None:
                     ep.stats.rx_msgs += 1
                     if self.tlog is not None:
                         self.tlog(data)
                     self._on_sample(sensor_from_fields(f))
-                    continue
+                    break
             msgs = ep.parse(data)
             if msgs:
                 self._on_hil(msgs)
+        if got:
+            self.last_hil_rx = time.monotonic()
 
     def _on_hil(self, msgs) -> None:
         fw = self.fw

@@ -21,6 +21,7 @@ import errno
 import os
 import select
 import socket
+import struct
 import time
 
 UDP_MAX = 65535
@@ -87,9 +88,45 @@ def open_transport(url: str, default_baud: int = 57600, connect_timeout_s: float
 
 class _Udp:
     datagram = True
+    _rcvtimeo = None
 
     def write(self, data: bytes) -> None:
         self.send(data)
+
+    def recv_nowait(self):
+        """One waiting datagram, or None (no exception on the empty path's hot loop)."""
+        try:
+            data, addr = self.sock.recvfrom(UDP_MAX, socket.MSG_DONTWAIT)
+        except (BlockingIOError, InterruptedError, ConnectionRefusedError):
+            return None
+        self._heard(addr)
+        return data
+
+    def recv_wait(self, timeout_s: float):
+        """Wait up to `timeout_s` for one datagram in a single system call (a kernel receive
+        timeout on a blocking socket, not select + recv); None on timeout. The lockstep hot path."""
+        if timeout_s != self._rcvtimeo:
+            if self._rcvtimeo is None:
+                self.sock.setblocking(True)  # every other read here passes MSG_DONTWAIT
+            sec = int(timeout_s)
+            self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVTIMEO,
+                                 struct.pack("ll", sec, max(1, int((timeout_s - sec) * 1e6))))
+            self._rcvtimeo = timeout_s
+        try:
+            data, addr = self.sock.recvfrom(UDP_MAX)
+        except (BlockingIOError, InterruptedError, ConnectionRefusedError, socket.timeout):
+            return None
+        self._heard(addr)
+        return data
+
+    def recv_datagrams(self) -> list:
+        """Every datagram waiting now."""
+        chunks = []
+        while True:
+            data = self.recv_nowait()
+            if data is None:
+                return chunks
+            chunks.append(data)
 
     def fileno(self) -> int:
         return self.sock.fileno()
@@ -126,19 +163,9 @@ class UdpOut(_Udp):
         self.clients: dict[tuple, float] = {}
         self.description = f"udpout:{host}:{port}"
 
-    def recv_datagrams(self) -> list:
-        chunks = []
-        while True:
-            try:
-                data, addr = self.sock.recvfrom(UDP_MAX)
-            except (BlockingIOError, InterruptedError):
-                break
-            except ConnectionRefusedError:  # ICMP from an earlier send to a closed port
-                continue
-            if addr != self.remote:
-                self.clients[addr] = time.monotonic()
-            chunks.append(data)
-        return chunks
+    def _heard(self, addr) -> None:
+        if addr != self.remote:
+            self.clients[addr] = time.monotonic()
 
     def send(self, data: bytes) -> None:
         try:
@@ -164,26 +191,13 @@ class UdpIn(_Udp):
         self.peer = None
         self.description = f"udpin:{host}:{self.port}"
 
-    def recv_datagrams(self) -> list:
-        chunks = []
-        now = None
-        while True:
-            try:
-                data, addr = self.sock.recvfrom(UDP_MAX)
-            except (BlockingIOError, InterruptedError):
-                break
-            except ConnectionRefusedError:
-                continue
-            if self.single_peer:
-                if addr != self.peer:
-                    self.peer = addr
-                    self.sock.connect(addr)  # send() on a connected socket skips the address lookup
-            else:
-                if now is None:
-                    now = time.monotonic()
-                self.clients[addr] = now
-            chunks.append(data)
-        return chunks
+    def _heard(self, addr) -> None:
+        if self.single_peer:
+            if addr != self.peer:
+                self.peer = addr
+                self.sock.connect(addr)  # send() on a connected socket skips the address lookup
+        else:
+            self.clients[addr] = time.monotonic()
 
     def send(self, data: bytes) -> None:
         if self.single_peer:

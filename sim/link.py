@@ -184,27 +184,53 @@ class SimLink:
             return False
         self.last_rx_wall = time.monotonic()
         got = False
-        mav = self.mav
         for data in chunks:
-            if self.t.datagram and mav.buf_len() == 0:
-                f = self._controls_dec.fields(data)  # time_usec, controls, mode, flags
-                if f is not None:
-                    got |= self._controls(f[0], f[1], f[2])
-                    continue
-            try:
-                msgs = mav.parse_buffer(data) or []
-            except mavlink.MAVError:
-                self.stats["bad_frames"] += 1
-                continue
-            for m in msgs:
-                mid = m.get_msgId()
-                if mid == mavlink.MAVLINK_MSG_ID_HIL_ACTUATOR_CONTROLS:
-                    got |= self._controls(m.time_usec, m.controls, m.mode)
-                elif mid == mavlink.MAVLINK_MSG_ID_COMMAND_LONG:
-                    self._command(m)
-                elif mid == mavlink.MAVLINK_MSG_ID_BAD_DATA:
-                    self.stats["bad_frames"] += 1
+            got |= self._handle(data)
         return got
+
+    def _handle(self, data: bytes) -> bool:
+        """One datagram (or stream chunk); True if it held the controls answering the current sample."""
+        mav = self.mav
+        if self.t.datagram and mav.buf_len() == 0:
+            f = self._controls_dec.fields(data)  # time_usec, controls, mode, flags
+            if f is not None:
+                return self._controls(f[0], f[1], f[2])
+        try:
+            msgs = mav.parse_buffer(data) or []
+        except mavlink.MAVError:
+            self.stats["bad_frames"] += 1
+            return False
+        got = False
+        for m in msgs:
+            mid = m.get_msgId()
+            if mid == mavlink.MAVLINK_MSG_ID_HIL_ACTUATOR_CONTROLS:
+                got |= self._controls(m.time_usec, m.controls, m.mode)
+            elif mid == mavlink.MAVLINK_MSG_ID_COMMAND_LONG:
+                self._command(m)
+            elif mid == mavlink.MAVLINK_MSG_ID_BAD_DATA:
+                self.stats["bad_frames"] += 1
+        return got
+
+    def _await(self, wait_s: float) -> bool:
+        """Wait up to wait_s for the controls answering the current sample.
+
+        On UDP this blocks in one recv with a kernel timeout per datagram (no select, no
+        draining reads): at 250 Hz x 50 the system calls are a large share of a cycle."""
+        if not self.t.datagram:
+            return self._receive(wait_s)
+        deadline = None
+        while True:
+            data = self.t.recv_wait(wait_s)
+            if data is None:
+                return False
+            self.last_rx_wall = now = time.monotonic()
+            if self._handle(data):
+                return True
+            if deadline is None:
+                deadline = now + wait_s
+            wait_s = deadline - now
+            if wait_s <= 0:
+                return False
 
     def _controls(self, time_usec: int, c, mode: int) -> bool:
         """Apply HIL_ACTUATOR_CONTROLS if it answers the current sample (always in real-time mode)."""
@@ -355,7 +381,7 @@ class SimLink:
                 sent = time.monotonic()
                 if first:
                     sent_first = sent
-                while not self._receive(KEEPALIVE_S if first else RESEND_S):
+                while not self._await(KEEPALIVE_S if first else RESEND_S):
                     now = time.monotonic()
                     if first:
                         if now - sent_first > self.connect_timeout_s:

@@ -56,6 +56,7 @@ class Wire:
 
     def __init__(self, msg_class, quantize: bool = True):
         self.names = msg_class.fieldnames
+        self.msgname = msg_class.msgname
         self.float_idx = [i for i, t in enumerate(msg_class.fieldtypes) if t == "float"]
         self.quantize = quantize
         self._cache = {}

@@ -42,6 +42,29 @@ class VehicleError(RuntimeError):
     pass
 
 
+def local_ned_target_args(time_boot_ms, sysid, pos_ned_m, vel_ned_m_s, yaw_rad) -> tuple:
+    """SET_POSITION_TARGET_LOCAL_NED arguments: position, velocity (NaN = unused), yaw (NaN = unused)."""
+    mask = (1 << 6) | (1 << 7) | (1 << 8) | (1 << 11)  # no acceleration, no yaw rate
+    if any(math.isnan(v) for v in vel_ned_m_s):
+        mask |= (1 << 3) | (1 << 4) | (1 << 5)
+        vel_ned_m_s = (0.0, 0.0, 0.0)
+    if math.isnan(yaw_rad):
+        mask |= 1 << 10
+        yaw_rad = 0.0
+    return (time_boot_ms, sysid, 1, m.MAV_FRAME_LOCAL_NED, mask, *pos_ned_m, *vel_ned_m_s, 0, 0, 0, yaw_rad, 0)
+
+
+def attitude_target_args(time_boot_ms, sysid, roll_rad, pitch_rad, yaw_rad, thrust) -> tuple:
+    """SET_ATTITUDE_TARGET arguments: an attitude (no body rates) and thrust (NaN = hover thrust)."""
+    from fcu.control.attitude import euler_to_quat
+
+    mask = 1 | 2 | 4  # ignore the body rates
+    if math.isnan(thrust):
+        mask |= 64
+        thrust = 0.0
+    return (time_boot_ms, sysid, 1, mask, list(euler_to_quat(roll_rad, pitch_rad, yaw_rad)), 0.0, 0.0, 0.0, thrust)
+
+
 class SimVehicle:
     def __init__(self, spec: VehicleSpec | None = None, *, start_paused: bool = True, **spec_kw):
         spec_kw.setdefault("instance", "auto")
@@ -254,15 +277,13 @@ class SimVehicle:
     # -- inputs a companion computer would send ---------------------------------------------------
     def offboard_local(self, pos_ned_m, vel_ned_m_s, yaw_rad) -> None:
         """SET_POSITION_TARGET_LOCAL_NED (LOCAL_NED): position, velocity (NaN = unused) and yaw."""
-        mask = (1 << 6) | (1 << 7) | (1 << 8) | (1 << 11)  # no acceleration, no yaw rate
-        if any(math.isnan(v) for v in vel_ned_m_s):
-            mask |= (1 << 3) | (1 << 4) | (1 << 5)
-            vel_ned_m_s = (0.0, 0.0, 0.0)
-        if math.isnan(yaw_rad):
-            mask |= 1 << 10
-            yaw_rad = 0.0
-        self.conn.mav.set_position_target_local_ned_send(self.time_us // 1000, self.sysid, 1, m.MAV_FRAME_LOCAL_NED,
-                                                         mask, *pos_ned_m, *vel_ned_m_s, 0, 0, 0, yaw_rad, 0)
+        self.conn.mav.set_position_target_local_ned_send(
+            *local_ned_target_args(self.time_us // 1000, self.sysid, pos_ned_m, vel_ned_m_s, yaw_rad))
+
+    def offboard_attitude(self, roll_rad, pitch_rad, yaw_rad, thrust) -> None:
+        """SET_ATTITUDE_TARGET: attitude and collective thrust (NaN = the vehicle's hover thrust)."""
+        self.conn.mav.set_attitude_target_send(
+            *attitude_target_args(self.time_us // 1000, self.sysid, roll_rad, pitch_rad, yaw_rad, thrust))
 
     def upload_mission(self, items, timeout_s: float = 10.0) -> None:
         """The MAVLink mission protocol (client side): MISSION_COUNT, answer each request, final ACK.

@@ -28,6 +28,9 @@ from iolib.transport import open_transport
 
 
 
+BATCH_BYTES = 1400  # frames per datagram up to this size: fits an Ethernet MTU
+
+
 @dataclass(slots=True)
 class LinkStats:
     rx_msgs: int = 0
@@ -71,6 +74,8 @@ class Endpoint:
         self.tlog = tlog  # callable(bytes) that records every frame, or None
         self.datagram = getattr(transport, "datagram", False)
         self._bad_run = 0  # bytes of the current stretch of garbage, not yet counted
+        self._out: list[bytes] = []  # queued frames (queue / flush)
+        self._out_len = 0
         self.link_spec = None  # linkemu.LinkSpec from `URL;spec`, or None
 
     @classmethod
@@ -149,15 +154,33 @@ class Endpoint:
         self.stats.rx_msgs += len(good)
         return good
 
-    def send(self, msg) -> None:
+    def _pack(self, msg) -> bytes:
         mav = self.mav
         buf = msg.pack(mav)
         mav.seq = (mav.seq + 1) & 0xFF  # pack() uses the sequence number, only mav.send() advances it
-        self.transport.send(buf)
         self.stats.tx_msgs += 1
         self.stats.tx_bytes += len(buf)
         if self.tlog is not None:
             self.tlog(buf)
+        return buf
+
+    def send(self, msg) -> None:
+        self.transport.send(self._pack(msg))
+
+    def queue(self, msg) -> None:
+        """Pack now, send with the next `flush()`: a telemetry tick's messages go out in one write
+        (one datagram of up to BATCH_BYTES on UDP, as PX4 does), not one system call each."""
+        buf = self._pack(msg)
+        if self._out_len + len(buf) > BATCH_BYTES:
+            self.flush()
+        self._out.append(buf)
+        self._out_len += len(buf)
+
+    def flush(self) -> None:
+        if self._out:
+            self.transport.send(b"".join(self._out) if len(self._out) > 1 else self._out[0])
+            self._out.clear()
+            self._out_len = 0
 
     def send_bytes(self, buf: bytes, count: int = 1) -> None:
         """Send frames already packed with this endpoint's codec (batching several into one write)."""

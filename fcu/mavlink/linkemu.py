@@ -500,8 +500,11 @@ class _Segmenter:
     def __init__(self, datagram: bool):
         from .endpoint import Endpoint
 
+        is_datagram = datagram
+
         class _Null:
-            kind = "udpin" if datagram else "serial"
+            kind = "udpin" if is_datagram else "serial"
+            datagram = is_datagram
 
             def recv(self):
                 return b""
@@ -524,15 +527,20 @@ class EmulatedTransport:
         self.inner = inner
         self.emu = emu
         self.kind = getattr(inner, "kind", "")
+        self.datagram = getattr(inner, "datagram", False)
         self.port = getattr(inner, "port", None)
         self.description = f"{getattr(inner, 'description', '?')};{emu.spec.describe()}"
-        self._seg = _Segmenter(self.kind in ("udpin", "udpout"))
+        self._seg = _Segmenter(self.datagram)
+        self._down_seg = _Segmenter(True)  # what we send: whole frames, possibly several per write
 
     def fileno(self) -> int:
         return self.inner.fileno()
 
     def send(self, data: bytes) -> None:
-        self.emu.offer_down(data)
+        """Frames into the air radio's buffer, one by one (a write may hold several)."""
+        offer = self.emu.offer_down
+        for frame in self._down_seg.frames(data):
+            offer(frame)
 
     def recv(self) -> bytes:
         data = self.inner.recv()

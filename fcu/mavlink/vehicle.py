@@ -360,7 +360,7 @@ class VehicleInterface:
                     if msg is _UNBUILT:
                         msg = built[name] = STREAMS[name].build(self)
                     if msg is not None:
-                        ls.ep.send(msg)
+                        ls.ep.queue(msg)
                         if name == "HEARTBEAT":
                             if wall is None:
                                 wall = time.monotonic()
@@ -368,6 +368,7 @@ class VehicleInterface:
                 if soonest is None or due < soonest:
                     soonest = due
             ls.next_any_us = soonest if soonest is not None else 1 << 62
+            ls.ep.flush()
         self.params.tick()
         if self.missions.active:
             self.missions.tick(time.monotonic())

@@ -42,22 +42,29 @@ class _Listener:
 
 
 def lockstep_rtf(seconds: float = 60.0, link: str = "udp", instance: str = "auto") -> dict:
-    """Vehicle seconds per wall second of a hover flight, API link streaming to a listening client."""
-    sc = load("hover", duration_s=seconds)
+    """Vehicle seconds per wall second of a 60 s flight (takeoff, hover), as `fcuemu sitl --speed 0` runs it
+    (no step logs), with the API link streaming its default telemetry to a listening client."""
+    from pymavlink.dialects.v20 import common as m
+
+    from ..vehicle import SimVehicle
+
     spec = VehicleSpec(instance=instance, speed=0.0, link=link, api_link=True, gcs_link=False, peer_timeout_s=5.0)
-    driver = PilDriver(sc, spec=spec)
     listener = None
-    try:
-        listener = _Listener(14540 + driver.v.running.instance)
-        t0 = time.perf_counter()
-        ScenarioRunner(sc, driver).run()
-        wall = time.perf_counter() - t0
-        pkts, nbytes = listener.packets, listener.bytes
-    finally:
-        driver.stop()
-        if listener is not None:
-            listener.close()
-    return {"rtf": seconds / wall, "wall_s": wall, "api_packets": pkts, "api_bytes": nbytes}
+    with SimVehicle(spec) as v:
+        try:
+            listener = _Listener(14540 + v.running.instance)
+            v.run_for(1.0)
+            v.command(m.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+            v.command(m.MAV_CMD_NAV_TAKEOFF)
+            t0 = time.perf_counter()
+            v.run_to(int(seconds * 1e6))
+            wall = time.perf_counter() - t0
+            pkts, nbytes = listener.packets, listener.bytes
+        finally:
+            if listener is not None:
+                listener.close()
+    flown = seconds - 1.0
+    return {"rtf": flown / wall, "wall_s": wall, "api_packets": pkts, "api_bytes": nbytes}
 
 
 def mil_rtf(seconds: float = 60.0) -> dict:

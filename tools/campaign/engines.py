@@ -228,12 +228,26 @@ class RayEngine(Engine):
                 pass
 
     def close(self) -> None:
+        if self.head is not None and self._cancelled:
+            # Cancelled with our own local Ray: give the driver's shutdown a moment, then stop the
+            # head's session (every worker and run with it) whether or not it has finished; on a
+            # loaded machine ray.shutdown alone can take seconds, and Ctrl-C must be quick.
+            import threading
+
+            t = threading.Thread(target=self._shutdown, daemon=True, name="fcuemu-ray-shutdown")
+            t.start()
+            t.join(0.3)
+            self.head.stop()
+            return
+        self._shutdown()
+        if self.head is not None:
+            self.head.stop()
+
+    def _shutdown(self) -> None:
         try:
             self.ray.shutdown()
         except Exception as e:  # noqa: BLE001
             print(f"fcuemu campaign: ray shutdown: {e}", file=sys.stderr)
-        if self.head is not None:
-            self.head.stop()
 
 
 class LocalRayHead:

@@ -5,7 +5,8 @@ Signals, all aligned on the control step index:
       the home plane), roll pitch yaw (rad, from the quaternion), speed_xy
   estimate (fcu): est_x est_y est_z est_vx est_vy est_vz est_alt est_yaw
   setpoints (fcu): sp_x sp_y sp_z sp_vx sp_vy sp_vz sp_yaw thrust; any fcu column as fcu.<name>
-  reference (the scenario's offboard setpoint / trajectory): ref_x ref_y ref_z ref_yaw, ref_alt
+  reference (the scenario's offboard setpoint / trajectory / attitude): ref_x ref_y ref_z ref_roll ref_pitch
+      ref_yaw, ref_alt
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-ANGLES = {"roll", "pitch", "yaw", "est_yaw", "sp_yaw", "ref_yaw"}
+ANGLES = {"roll", "pitch", "yaw", "est_yaw", "sp_yaw", "ref_yaw", "ref_roll", "ref_pitch"}
 
 
 def quat_to_euler(qw, qx, qy, qz):

@@ -15,12 +15,12 @@ import tempfile
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from fcu.mavlink.offboard import OffboardHandler
 from fcu.mission.store import MissionItem
-from fcu.topics import NAN, TrajectorySetpoint
 
-from ..mil import MilVehicle
+from ..mil import MilVehicle, Wire
 from iolib.steplog import read as read_steplog
-from ..vehicle import SimVehicle, VehicleError
+from ..vehicle import SimVehicle, VehicleError, attitude_target_args, local_ned_target_args
 from ..vehicle_spec import VehicleSpec
 from .format import Scenario
 from .runner import FAULTS
@@ -33,6 +33,9 @@ class MilDriver:
         self.v = MilVehicle(sc.airframe, seed=sc.seed, params=p, home=sc.home, noise=sc.noise,
                             wind_ned_m_s=sc.wind_ned_m_s, gust_std_m_s=sc.gust_std_m_s, quantize=quantize)
         self.q = self.v.q
+        self._offboard_handler = OffboardHandler(self.v.fw, lambda severity, text: None)
+        self._pos_target = Wire(mavlink.MAVLink_set_position_target_local_ned_message, quantize)
+        self._att_target = Wire(mavlink.MAVLink_set_attitude_target_message, quantize)
 
     def _q3(self, v):
         q = self.q
@@ -51,10 +54,17 @@ class MilDriver:
         d = self.v.params.defs[name]
         self.v.set_param(name, int(value) if d.type == "INT32" else self.q(float(value)))
 
+    def _offboard(self, wire, args) -> None:
+        """A setpoint message through the fcu's own offboard handler, fields as the wire has them."""
+        msg = wire(*args)
+        msg.get_type = lambda: wire.msgname
+        self._offboard_handler.handle(None, msg)
+
     def offboard_local(self, pos, vel, yaw) -> None:
-        fw = self.v.fw
-        sp = TrajectorySetpoint(fw.time_us, self._q3(pos), self._q3(vel), (NAN, NAN, NAN), self.q(yaw), NAN)
-        fw.offboard.put(fw.time_us, sp)
+        self._offboard(self._pos_target, local_ned_target_args(self.v.fw.time_us // 1000, 1, pos, vel, yaw))
+
+    def offboard_attitude(self, roll, pitch, yaw, thrust) -> None:
+        self._offboard(self._att_target, attitude_target_args(self.v.fw.time_us // 1000, 1, roll, pitch, yaw, thrust))
 
     def upload_mission(self, items) -> None:
         q = self.q
@@ -114,6 +124,9 @@ class PilDriver:
 
     def offboard_local(self, pos, vel, yaw) -> None:
         self.v.offboard_local(pos, vel, yaw)
+
+    def offboard_attitude(self, roll, pitch, yaw, thrust) -> None:
+        self.v.offboard_attitude(roll, pitch, yaw, thrust)
 
     def upload_mission(self, items) -> None:
         self.v.upload_mission(items)

@@ -29,6 +29,7 @@ Actions and their fields:
   offboard (pos_ned_m, vel_ned_m_s, yaw_deg; streamed at 10 Hz until offboard_stop or another offboard;
             the first one also switches to OFFBOARD),
   trajectory (name = "seed000"; streamed like offboard, reference for the assertions),
+  attitude (roll_deg, pitch_deg, yaw_deg, thrust = hover if absent; SET_ATTITUDE_TARGET, streamed like offboard),
   offboard_stop, goto (ned_m: fly there in Hold via DO_REPOSITION),
   mission (items = [{cmd = "takeoff"|"waypoint"|"loiter"|"land"|"rtl"|"speed", ned_m/alt_m, hold_s, speed_m_s}]),
   mission_start, wind (wind_ned_m_s, gust_std_m_s), fault (name = "motor1_efficiency"|"gps_lost"|..., value)
@@ -48,7 +49,7 @@ from dataclasses import dataclass, field
 BUILTIN_DIR = os.path.join(os.path.dirname(__file__), "builtin")
 PERIOD_US = 4000
 CONTROLLERS = {"pid": 0, "euler-pid": 1, "backstepping": 2}
-ACTIONS = {"arm", "disarm", "takeoff", "land", "rtl", "hold", "mode", "param", "offboard", "trajectory",
+ACTIONS = {"arm", "disarm", "takeoff", "land", "rtl", "hold", "mode", "param", "offboard", "trajectory", "attitude",
            "offboard_stop", "goto", "mission", "mission_start", "wind", "fault"}
 ASSERT_KEYS = {"signal", "ref", "after_s", "before_s", "max_abs_error", "rmse_max", "max_deviation", "min", "max",
                "final_abs_error", "overshoot_pct_max", "settle_s_max", "step_t", "settle_band_pct", "name"}

@@ -18,6 +18,8 @@ from .format import PERIOD_US, Scenario, ScenarioError
 from .trajectories import TRAJECTORIES
 
 STREAM_PERIOD_US = 100_000  # offboard setpoints at 10 Hz (vehicle time)
+STREAMING = ("offboard", "trajectory", "attitude")  # actions whose setpoint is re-sent until replaced
+REF_AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 MODES = {"MANUAL": (1, 0), "ALTCTL": (2, 0), "POSCTL": (3, 0), "AUTO.TAKEOFF": (4, 2), "AUTO.LOITER": (4, 3),
          "AUTO.MISSION": (4, 4), "AUTO.RTL": (4, 5), "AUTO.LAND": (4, 6), "OFFBOARD": (6, 0), "STABILIZED": (7, 0)}
 FAULTS = {"motor1_efficiency": 1, "motor2_efficiency": 2, "motor3_efficiency": 3, "motor4_efficiency": 4,
@@ -50,8 +52,8 @@ class ScenarioRunner:
     def __init__(self, scenario: Scenario, driver):
         self.sc = scenario
         self.d = driver
-        self.stream = None  # ("offboard", sp) or ("trajectory", fn, t0_us)
-        self.ref = {"t_us": [], "x": [], "y": [], "z": [], "yaw": []}
+        self.stream = None  # ("offboard", (pos, vel, yaw)), ("trajectory", fn, t0_us), ("attitude", (r, p, y, T))
+        self.ref = {"t_us": [], **{k: [] for k in REF_AXES}}
         self.results = []
 
     # -- inputs -----------------------------------------------------------------------------------
@@ -61,19 +63,23 @@ class ScenarioRunner:
         main, sub = MODES[name]
         return self.d.command(mavlink.MAV_CMD_DO_SET_MODE, 1, main, sub)
 
-    def _setpoint_now(self, t_us: int):
-        kind = self.stream[0]
-        if kind == "offboard":
-            return self.stream[1]
-        fn, t0 = self.stream[1], self.stream[2]
-        return fn((t_us - t0) / 1e6)
-
     def _send_stream(self, t_us: int) -> None:
-        pos, vel, yaw = self._setpoint_now(t_us)
-        self.d.offboard_local(pos, vel, yaw)
-        for k, v in zip(("x", "y", "z"), pos):
+        kind = self.stream[0]
+        ref = dict.fromkeys(REF_AXES, NAN)
+        if kind == "attitude":
+            roll, pitch, yaw, thrust = self.stream[1]
+            self.d.offboard_attitude(roll, pitch, yaw, thrust)
+            ref.update(roll=roll, pitch=pitch, yaw=yaw)
+        else:
+            if kind == "offboard":
+                pos, vel, yaw = self.stream[1]
+            else:
+                fn, t0 = self.stream[1], self.stream[2]
+                pos, vel, yaw = fn((t_us - t0) / 1e6)
+            self.d.offboard_local(pos, vel, yaw)
+            ref.update(x=pos[0], y=pos[1], z=pos[2], yaw=yaw)
+        for k, v in ref.items():
             self.ref[k].append(v)
-        self.ref["yaw"].append(yaw)
         self.ref["t_us"].append(t_us)
 
     def _apply(self, ev) -> None:
@@ -97,11 +103,14 @@ class ScenarioRunner:
             result = self._mode(a["mode"])
         elif act == "param":
             d.set_param(a["name"], a["value"])
-        elif act in ("offboard", "trajectory"):
+        elif act in STREAMING:
             was_streaming = self.stream is not None
             if act == "offboard":
                 yaw = math.radians(a["yaw_deg"]) if "yaw_deg" in a else NAN
                 self.stream = ("offboard", (tuple(a["pos_ned_m"]), tuple(a.get("vel_ned_m_s", (NAN,) * 3)), yaw))
+            elif act == "attitude":
+                self.stream = ("attitude", (math.radians(a.get("roll_deg", 0.0)), math.radians(a.get("pitch_deg", 0.0)),
+                                            math.radians(a.get("yaw_deg", 0.0)), float(a.get("thrust", NAN))))
             else:
                 name = a.get("name", "seed000")
                 if name not in TRAJECTORIES:
@@ -169,7 +178,7 @@ class ScenarioRunner:
             while i < len(events) and events[i].t_us == t:
                 ev = events[i]
                 i += 1
-                starts_stream = ev.action in ("offboard", "trajectory")
+                starts_stream = ev.action in STREAMING
                 self._apply(ev)
                 if starts_stream:
                     next_stream = t + STREAM_PERIOD_US
@@ -193,10 +202,10 @@ class ScenarioRunner:
         t = sim["t_us"]
         out = {}
         if not self.ref["t_us"]:
-            return {k: np.full(len(t), np.nan) for k in ("ref_x", "ref_y", "ref_z", "ref_yaw")}
+            return {f"ref_{k}": np.full(len(t), np.nan) for k in REF_AXES}
         rt = np.array(self.ref["t_us"], dtype=float)
         idx = np.searchsorted(rt, t, side="right") - 1
-        for k in ("x", "y", "z", "yaw"):
+        for k in REF_AXES:
             vals = np.array(self.ref[k], dtype=float)
             arr = np.where(idx >= 0, vals[np.clip(idx, 0, None)], np.nan)
             out[f"ref_{k}"] = arr

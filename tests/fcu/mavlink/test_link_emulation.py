@@ -266,9 +266,10 @@ def test_emulated_transport_frames_a_byte_stream_and_delivers_in_vehicle_time():
     assert tr.pump(0) == b""
     clock.t = 20000
     assert tr.pump(20000) == stream
-    tr.send(b"frame")
+    frame = m.MAVLink_heartbeat_message(2, 12, 0, 0, 4, 3).pack(m.MAVLink(None, srcSystem=1, srcComponent=1))
+    tr.send(frame)
     assert inner.sent == [] and tr.pump(24000) == b"" and inner.sent == []
-    assert tr.pump(44000) == b"" and inner.sent == [b"frame"]
+    assert tr.pump(44000) == b"" and inner.sent == [frame]
     assert tr.baud == 57600 and tr.description.endswith(";latency=20ms")
 
 
