@@ -124,7 +124,8 @@ class FcuProcess:
         self.sched.add("hil_out", 250, 60, self._task_hil_out)
         # Links.
         hil_url = args.hil or f"udpout:127.0.0.1:{HIL_BASE_PORT + args.instance}"
-        self.hil = Endpoint.open("hil", hil_url, self.sysid, 1, self.tlog)
+        # Point to point: only the simulator's datagrams count as HIL data (peer-loss detection).
+        self.hil = Endpoint.open("hil", hil_url, self.sysid, 1, self.tlog, single_peer=True)
         # The hot pair on the fast path (iolib.fast, byte-identical to pymavlink); the rest via pymavlink.
         self._sensor_dec = Decoder(mavlink.MAVLink_hil_sensor_message)
         self._controls_enc = Encoder(mavlink.MAVLink_hil_actuator_controls_message, self.hil.mav)

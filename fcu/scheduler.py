@@ -112,30 +112,22 @@ class Scheduler:
         # Half a tick of slack: a 50 Hz task on a 250 Hz clock runs every 5th tick even
         # if the sensor timestamps jitter by a few microseconds.
         horizon = t_us + self.tick_period_us // 2
-        if self.profile:
-            for task in self.tasks:
-                due = task.next_due_us
-                if horizon < due:
-                    continue
-                # Advance by whole periods (skipping missed ones) so the schedule stays on its grid.
-                period = task.period_us
+        profile = self.profile
+        for task in self.tasks:
+            due = task.next_due_us
+            if horizon < due:
+                continue
+            # Advance by whole periods (skipping missed ones) so the schedule stays on its grid.
+            period = task.period_us
+            due += period
+            while due <= horizon:
                 due += period
-                while due <= horizon:
-                    due += period
-                task.next_due_us = due
+            task.next_due_us = due
+            if profile:
                 t0 = _perf_ns()
                 task.fn(t_us)
                 task.stats.add(_perf_ns() - t0, task.budget_ns)
-        else:
-            for task in self.tasks:
-                due = task.next_due_us
-                if horizon < due:
-                    continue
-                period = task.period_us
-                due += period
-                while due <= horizon:
-                    due += period
-                task.next_due_us = due
+            else:
                 task.fn(t_us)
 
     def report(self) -> dict:

@@ -14,6 +14,8 @@ import os
 import sys
 import time
 
+from iolib.files import atomic_write
+
 from . import conditions, dashboard, logs, modes, paramfile, planfile, signing
 from .commands import ACCEPTED, CommandClient
 from .link import Link, LinkError, NoVehicle, VehicleLost, mavlink, signing_timestamp_now
@@ -666,10 +668,7 @@ def cmd_param_save(s: Session, a) -> dict:
     text = paramfile.write_qgc([paramfile.ParamEntry(p.name, p.value, p.ptype) for p in sel], s.sysid,
                                s.link.vehicle.compid, header.strip())
     try:
-        tmp = a.file + ".tmp"
-        with open(tmp, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, a.file)
+        atomic_write(a.file, text)
     except OSError as e:
         raise GcsError(EXIT_FILE, f"cannot write {a.file}: {e.strerror or e}") from None
     s.out.line(f"saved {len(sel)} parameters to {a.file}")

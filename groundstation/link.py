@@ -33,6 +33,8 @@ import types
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from iolib.signing import check_signature_keeping_streams
+
 from .linkstats import ClockRate, RateMeter, RttMeter, SeqTracker
 from .state import VehicleState
 from .transport import TransportError, open_transport
@@ -122,24 +124,6 @@ def key_fingerprint(key: bytes | None) -> str | None:
     return hashlib.sha256(key).hexdigest()[:8] if key else None
 
 
-def _check_keeping_streams(mav, msgbuf, src_system, src_component) -> bool:
-    """pymavlink's signature check; a frame that fails it leaves the replay state untouched.
-
-    (pymavlink notes a stream's timestamp before comparing the signature, so one forged or
-    damaged frame could otherwise make every later genuine frame look like a replay.)
-    """
-    key = (msgbuf[-13], src_system, src_component)
-    streams = mav.signing.stream_timestamps
-    had, before = key in streams, streams.get(key)
-    ok = type(mav).check_signature(mav, msgbuf, src_system, src_component)
-    if not ok:
-        if had:
-            streams[key] = before
-        else:
-            streams.pop(key, None)
-    return ok
-
-
 class Link:
     def __init__(self, url: str, *, baud: int | None = None, source_system: int = GCS_SYSID,
                  source_component: int = GCS_COMPID, tlog_path: str | None = None, signing_key: bytes | None = None):
@@ -206,7 +190,7 @@ class Link:
             s.allow_unsigned_callback = self._allow_unsigned
             self._badsig_seen = s.badsig_count
             if "check_signature" not in vars(self.mav):
-                self.mav.check_signature = types.MethodType(_check_keeping_streams, self.mav)
+                self.mav.check_signature = types.MethodType(check_signature_keeping_streams, self.mav)
             self.signing_key = bytes(key)
 
     def _allow_unsigned(self, mav, msg_id: int) -> bool:

@@ -22,6 +22,8 @@ import math
 import os
 from dataclasses import dataclass, field, replace
 
+from iolib.files import atomic_write
+
 NAN = float("nan")
 
 # MAV_FRAME classes: how x/y travel in MISSION_ITEM_INT.
@@ -178,10 +180,7 @@ def parse(text: str, path: str = "<mission>") -> Mission:
 def save(mission: Mission, path: str, fmt: str | None = None) -> None:
     fmt = fmt or detect_format(path)
     text = write_plan(mission) if fmt == "plan" else write_wpl(mission)
-    tmp = path + ".tmp"
-    with open(tmp, "w", encoding="utf-8") as f:
-        f.write(text)
-    os.replace(tmp, path)
+    atomic_write(path, text)
 
 
 # -- .plan ------------------------------------------------------------------------

@@ -12,7 +12,8 @@ from __future__ import annotations
 
 import hashlib
 import os
-import tempfile
+
+from iolib.files import atomic_write
 
 KEY_LEN = 32
 
@@ -65,19 +66,7 @@ def read_key_file(path: str) -> bytes:
 
 def write_key_file(path: str, key: bytes) -> None:
     """Atomically (temporary file + rename), readable by the owner only."""
-    directory = os.path.dirname(os.path.abspath(path))
-    os.makedirs(directory, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".signing-", dir=directory)  # 0600
-    try:
-        with os.fdopen(fd, "w", encoding="ascii") as f:
-            f.write(key.hex() + "\n")
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+    atomic_write(path, key.hex() + "\n", mode=0o600)
 
 
 def session_key(arg: str | None, no_signing: bool) -> tuple[bytes | None, str]:

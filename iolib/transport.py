@@ -66,13 +66,15 @@ def parse_url(url: str, default_baud: int = 57600) -> tuple[str, str, int]:
 
 
 def open_transport(url: str, default_baud: int = 57600, connect_timeout_s: float = 5.0, single_peer: bool = False):
-    """Open a transport; `single_peer` makes a udpin transport talk only to the last sender."""
+    """Open a transport. `single_peer`: a udpin transport talks only to the last sender; a udpout
+    transport is connected to its remote, so the kernel drops datagrams from anyone else (a
+    point-to-point link such as HIL, where a stray sender must not pass for the peer)."""
     kind, addr, extra = parse_url(url, default_baud)
     try:
         if kind == "udpin":
             return UdpIn(addr, extra, single_peer=single_peer)
         if kind == "udpout":
-            return UdpOut(addr, extra)
+            return UdpOut(addr, extra, single_peer=single_peer)
         if kind == "tcpin":
             return TcpIn(addr, extra)
         if kind == "tcp":
@@ -154,10 +156,13 @@ class UdpOut(_Udp):
 
     kind = "udpout"
 
-    def __init__(self, host: str, port: int, bind_host: str = "0.0.0.0", bind_port: int = 0):
+    def __init__(self, host: str, port: int, bind_host: str = "0.0.0.0", bind_port: int = 0,
+                 single_peer: bool = False):
         self.remote = (socket.gethostbyname(host), port)
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind((bind_host, bind_port))
+        if single_peer:
+            self.sock.connect(self.remote)
         self.sock.setblocking(False)
         self.port = self.sock.getsockname()[1]
         self.clients: dict[tuple, float] = {}

@@ -7,9 +7,7 @@ same result instead of executing it twice. A refusal's reason goes out as STATUS
 
 from __future__ import annotations
 
-import math
-
-from ..commander.result import OK, CommandResult, IN_PROGRESS, UNSUPPORTED, denied, rejected
+from ..commander.result import OK, CommandResult, UNSUPPORTED, denied, rejected
 from ..modes import mode_by_custom
 from .dialect import mavlink as m
 

@@ -79,10 +79,11 @@ class Endpoint:
         self.link_spec = None  # linkemu.LinkSpec from `URL;spec`, or None
 
     @classmethod
-    def open(cls, name: str, url: str, sysid: int, compid: int = 1, tlog=None) -> "Endpoint":
+    def open(cls, name: str, url: str, sysid: int, compid: int = 1, tlog=None,
+             single_peer: bool = False) -> "Endpoint":
         base, spec_text = split_url(url)
         spec = parse_link_spec(spec_text)  # before opening: a bad spec leaves nothing open
-        ep = cls(name, open_transport(base), sysid, compid, tlog)
+        ep = cls(name, open_transport(base, single_peer=single_peer), sysid, compid, tlog)
         ep.link_spec = spec
         return ep
 

@@ -37,9 +37,11 @@ import hashlib
 import json
 import os
 import sys
-import tempfile
 import time
 import types
+
+from iolib.files import atomic_write
+from iolib.signing import check_signature_keeping_streams
 
 from .dialect import mavlink as m
 
@@ -73,25 +75,6 @@ def timestamp_now() -> int:
 
 def fingerprint(key: bytes | None) -> str:
     return hashlib.sha256(key).hexdigest()[:8] if key else "-"
-
-
-def _check_keeping_streams(mav, msgbuf, src_system, src_component) -> bool:
-    """pymavlink's check_signature, but a frame that fails it leaves the replay state as it was.
-
-    pymavlink records a frame's timestamp for its stream before it compares the signature,
-    so one forged (or bit-damaged) frame with a far-future timestamp would make every later
-    genuine frame of that stream look like a replay. The check itself stays pymavlink's.
-    """
-    key = (msgbuf[-13], src_system, src_component)
-    streams = mav.signing.stream_timestamps
-    had, before = key in streams, streams.get(key)
-    ok = type(mav).check_signature(mav, msgbuf, src_system, src_component)
-    if not ok:
-        if had:
-            streams[key] = before
-        else:
-            streams.pop(key, None)
-    return ok
 
 
 class _Link:
@@ -139,22 +122,9 @@ class VehicleSigning:
         self.timestamp = self.current_timestamp()
         if not self.path:
             return
-        directory = os.path.dirname(os.path.abspath(self.path))
-        os.makedirs(directory, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=".signing-", dir=directory)  # mode 0600
-        try:
-            with os.fdopen(fd, "w", encoding="utf-8") as f:
-                json.dump({"key": self.key.hex() if self.key else None, "timestamp": self.timestamp,
-                           "fingerprint": fingerprint(self.key) if self.key else None}, f)
-                f.flush()
-                os.fsync(f.fileno())
-            os.replace(tmp, self.path)
-        except BaseException:
-            try:
-                os.unlink(tmp)
-            except OSError:
-                pass
-            raise
+        atomic_write(self.path, json.dumps({"key": self.key.hex() if self.key else None, "timestamp": self.timestamp,
+                                            "fingerprint": fingerprint(self.key) if self.key else None}),
+                     mode=0o600)
         self._saved_wall = time.monotonic()
 
     # -- links ---------------------------------------------------------------------------
@@ -190,7 +160,7 @@ class VehicleSigning:
         s.allow_unsigned_callback = self._callback(lk)
         lk.badsig_seen = s.badsig_count
         if "check_signature" not in vars(lk.ep.mav):
-            lk.ep.mav.check_signature = types.MethodType(_check_keeping_streams, lk.ep.mav)
+            lk.ep.mav.check_signature = types.MethodType(check_signature_keeping_streams, lk.ep.mav)
 
     @staticmethod
     def _callback(lk: _Link):

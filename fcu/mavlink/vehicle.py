@@ -18,11 +18,10 @@ the `link_emu` task; MAVLink 2 signing (signing.py) is applied to every link her
 
 from __future__ import annotations
 
-import math
 import sys
 import time
 
-from ..commander.result import ACCEPTED, IN_PROGRESS, UNSUPPORTED, DENIED, NAMES as RESULT_NAMES, CommandResult
+from ..commander.result import ACCEPTED, IN_PROGRESS, UNSUPPORTED, DENIED, CommandResult
 from ..topics import ManualControl
 from . import commands
 from .commands import SIM_COMMANDS, SIM_CONTROL_CMD

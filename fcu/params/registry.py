@@ -16,9 +16,10 @@ import json
 import math
 import os
 import struct
-import tempfile
 from dataclasses import dataclass
 from typing import Callable, Iterable
+
+from iolib.files import atomic_write
 
 INT32 = "INT32"
 REAL32 = "REAL32"
@@ -218,19 +219,5 @@ class ParamRegistry:
 
     def save(self, path: str) -> None:
         """Write the non-default values atomically: a kill never leaves a torn file."""
-        directory = os.path.dirname(os.path.abspath(path))
-        payload = json.dumps({"format": "fcuemu-params-1", "params": self.changed()},
-                             indent=1, sort_keys=True)
-        fd, tmp = tempfile.mkstemp(prefix=".params-", dir=directory)
-        try:
-            with os.fdopen(fd, "w", encoding="utf-8") as f:
-                f.write(payload)
-                f.flush()
-                os.fsync(f.fileno())
-            os.replace(tmp, path)
-        except BaseException:
-            try:
-                os.unlink(tmp)
-            except OSError:
-                pass
-            raise
+        atomic_write(path, json.dumps({"format": "fcuemu-params-1", "params": self.changed()},
+                                      indent=1, sort_keys=True))

@@ -25,6 +25,23 @@ def _wait_exit(proc, timeout_s):
     return proc.poll()
 
 
+def _diagnose(proc) -> str:
+    """What a process that did not exit is doing: its scheduler state and what it has said so far."""
+    try:
+        with open(f"/proc/{proc.pid}/stat") as f:
+            state = f.read().split(")")[-1].split()[0]
+        with open(f"/proc/{proc.pid}/wchan") as f:
+            wchan = f.read()
+    except OSError as e:
+        state, wchan = "?", str(e)
+    os.set_blocking(proc.stderr.fileno(), False)
+    try:
+        err = proc.stderr.read() or ""
+    except (OSError, TypeError):
+        err = ""
+    return f"state {state}, waiting in {wchan!r}; stderr: {err[-2000:]!r}"
+
+
 def test_fcu_reports_a_killed_sim_within_a_second_and_exits():
     group, v = _start()
     try:
@@ -34,7 +51,7 @@ def test_fcu_reports_a_killed_sim_within_a_second_and_exits():
         os.kill(sim.pid, signal.SIGKILL)
         rc = _wait_exit(fcu.proc, 5.0)
         elapsed = time.monotonic() - t0
-        assert rc == 3, f"fcu exit status {rc}"
+        assert rc == 3, f"fcu exit status {rc}: " + (_diagnose(fcu.proc) if rc is None else "")
         assert elapsed < 2.0, f"fcu took {elapsed:.2f} s to notice"
         err = fcu.proc.stderr.read()
         assert "simulator lost" in err

@@ -38,7 +38,7 @@ from fcu.control.chain import ControlChain
 from fcu.params import ParamRegistry
 from fcu.topics import NAN, AttitudeSetpoint, Estimate, TrajectorySetpoint
 from sim.airframe import Airframe
-from sim.dynamics import (N_STATE, P, QW, QX, QY, QZ, VZ, W1, Model, dc_current_rates, derivatives, rest_state)
+from sim.dynamics import (N_STATE, P, QX, QY, QZ, VZ, W1, Model, dc_current_rates, derivatives, rest_state)
 from sim.motors import commands_from_controls
 
 from ..airframes import fcu_defaults

@@ -20,6 +20,7 @@ GOALS = {
     "lockstep_udp_rtf": (">=", 50.0, "x"), "lockstep_pty_rtf": (">=", 40.0, "x"), "mil_rtf": (">=", 200.0, "x"),
     "realtime_p99_us": ("<=", 100.0, "us"), "realtime_missed": ("<=", 0, ""),
     "mavsdk_connect_to_armable_s": ("<=", 2.0, "s"), "mission_upload_100_s": ("<=", 0.5, "s"),
+    "first_heartbeat_s": ("<=", 0.3, "s"),
 }
 
 
@@ -28,7 +29,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seconds", type=float, default=60.0, help="vehicle seconds per lockstep/MIL/real-time run")
     p.add_argument("--out", default="BENCHMARKS.md", help="markdown file to write")
     p.add_argument("--only", default="", help="comma-separated subset: lockstep_udp, lockstep_pty, mil, micro, "
-                   "realtime, mavsdk, mission")
+                   "realtime, mavsdk, mission, start")
 
 
 def machine() -> str:
@@ -55,7 +56,7 @@ def run(args) -> int:
     from .plant import measure as plant_measure
 
     wanted = set(filter(None, args.only.split(","))) or {"lockstep_udp", "lockstep_pty", "mil", "micro", "realtime",
-                                                         "mavsdk", "mission"}
+                                                         "mavsdk", "mission", "start"}
     results: dict[str, dict] = {}
     notes: dict[str, str] = {}
     t0 = time.monotonic()
@@ -100,6 +101,8 @@ def run(args) -> int:
                       f"both processes ready after {r['processes_ready_s']:.2f} s")
     if "mission" in wanted:
         rep("mission_upload_100_s", lambda: clients.mission_upload(100), "upload_s")
+    if "start" in wanted:
+        rep("first_heartbeat_s", clients.first_heartbeat, "first_heartbeat_s")
     write(args.out, results, notes, args, time.monotonic() - t0)
     print(f"wrote {args.out}")
     return 0

@@ -52,3 +52,32 @@ def mission_upload(items: int = 100) -> dict:
         t0 = time.perf_counter()
         v.upload_mission(rows)
         return {"items": items, "upload_s": time.perf_counter() - t0}
+
+
+def first_heartbeat(instance: int = 37) -> dict:
+    """Wall seconds from launching `fcuemu sitl` to the first HEARTBEAT where PX4's API link sends."""
+    import os
+    import signal
+    import socket
+    import subprocess
+    import sys
+
+    from pymavlink.dialects.v20 import common as m
+
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind(("127.0.0.1", 14540 + instance))
+    sock.settimeout(10.0)
+    parser = m.MAVLink(None)
+    t0 = time.monotonic()
+    proc = subprocess.Popen([sys.executable, "-m", "tools.cli", "sitl", "--instance", str(instance)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    try:
+        while True:
+            data = sock.recv(65535)
+            msgs = parser.parse_buffer(data) or []
+            if any(x.get_type() == "HEARTBEAT" for x in msgs):
+                return {"first_heartbeat_s": time.monotonic() - t0}
+    finally:
+        os.killpg(proc.pid, signal.SIGTERM)
+        proc.wait(10)
+        sock.close()

@@ -7,7 +7,7 @@ import threading
 import time
 
 from ..scenario import load
-from ..scenario.drivers import MilDriver, PilDriver
+from ..scenario.drivers import MilDriver
 from ..scenario.runner import ScenarioRunner
 from ..vehicle_spec import VehicleSpec
 

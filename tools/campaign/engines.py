@@ -178,6 +178,7 @@ class RayEngine(Engine):
         self.remote = ray.remote(num_cpus=1, max_retries=self.retries)(_ray_run)
         self.address = address
         self._cancelled = False
+        self._cancelled_ids: list = []
 
     def run(self, specs, on_result, progress=None) -> None:
         ray = self.ray
@@ -201,15 +202,17 @@ class RayEngine(Engine):
                         result, steps = _error(spec, f"ray: {type(e).__name__}: {str(e).splitlines()[0]}"), None
                     self._finish(spec, attempt, result, steps, pending, on_result, progress)
         except BaseException:
-            self._cancel(list(inflight))
+            self._cancel(inflight)
             raise
 
-    def _cancel(self, refs) -> None:
-        """Stop the runs in flight. A local Ray is simply stopped (close() kills its session; each run's
-        server then kills its runs and removes their scratch). On a cluster: ray.cancel, which
+    def _cancel(self, inflight: dict) -> None:
+        """Stop the runs in flight. A local Ray is simply stopped (close() kills its session, run servers
+        and runs with it, then removes those runs' scratch). On a cluster: ray.cancel, which
         interrupts each task (run_one then stops its run), and force after the grace period."""
         ray = self.ray
         self._cancelled = True
+        self._cancelled_ids = [spec["run_id"] for spec, _ in inflight.values()]
+        refs = list(inflight)
         if self.head is not None:
             return
         for ref in refs:
@@ -238,6 +241,14 @@ class RayEngine(Engine):
             t.start()
             t.join(0.3)
             self.head.stop()
+            # The session went down with SIGKILL, run servers included: their runs' scratch is ours
+            # to remove now (every owner is dead; a few may take a moment to stop being zombies).
+            deadline = time.monotonic() + 1.0
+            while True:
+                execute.sweep_stale_scratch()
+                if not execute.scratch_of(self._cancelled_ids) or time.monotonic() > deadline:
+                    break
+                time.sleep(0.02)
             return
         self._shutdown()
         if self.head is not None:

@@ -155,10 +155,14 @@ def zygote() -> Zygote:
 
 
 def _identity(pid: int):
-    """(pid, start time in clock ticks since boot): names a process, not just a reusable number."""
+    """(pid, start time in clock ticks since boot): names a process, not just a reusable number.
+    None for a process that is gone, a zombie (dead, not yet reaped) included."""
     try:
         with open(f"/proc/{pid}/stat") as f:
-            return [pid, int(f.read().rsplit(")", 1)[1].split()[19])]
+            fields = f.read().rsplit(")", 1)[1].split()
+        if fields[0] in ("Z", "X"):
+            return None
+        return [pid, int(fields[19])]
     except (OSError, IndexError, ValueError):
         return None
 
@@ -199,6 +203,16 @@ def sweep_stale_scratch(root: str | None = None, orphan_age_s: float = 600.0) ->
             shutil.rmtree(path, ignore_errors=True)
             removed.append(path)
     return removed
+
+
+def scratch_of(run_ids, root: str | None = None) -> list:
+    """The scratch directories (under `root`, default the temp dir) of these runs that still exist."""
+    root = root or tempfile.gettempdir()
+    prefixes = tuple(f"{SCRATCH_PREFIX}{r}-" for r in run_ids)
+    try:
+        return [n for n in os.listdir(root) if prefixes and n.startswith(prefixes)]
+    except OSError:
+        return []
 
 
 def shutdown() -> None:

@@ -9,28 +9,12 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
+
+from iolib.files import atomic_write
 
 FINISHED = ("pass", "fail")
 MANIFEST = "campaign.json"
 REPORT_FILES = ("report.md", "report.json", "report.png", "junit.xml")
-
-
-def atomic_write(path: str, data: bytes) -> None:
-    d = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=f".{os.path.basename(path)}.", suffix=".tmp", dir=d)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
 
 
 def write_json(path: str, obj) -> None:

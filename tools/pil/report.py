@@ -198,7 +198,7 @@ def junit(path: str, reports: list[dict]) -> None:
             if cmd["result"] != 0:
                 cases.append((sc, f"input {cmd['action']} at {cmd['t_s']:.2f} s", f"refused (MAV_RESULT {cmd['result']})"))
     failures = sum(1 for _, _, f in cases if f)
-    out = [f'<?xml version="1.0" encoding="UTF-8"?>',
+    out = ['<?xml version="1.0" encoding="UTF-8"?>',
            f'<testsuites name="fcuemu-pil" tests="{len(cases)}" failures="{failures}">',
            f'<testsuite name="fcuemu-pil" tests="{len(cases)}" failures="{failures}">']
     for sc, name, failure in cases:

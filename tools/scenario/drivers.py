@@ -8,7 +8,6 @@ mission coordinates), so MIL sees exactly what PIL's firmware receives.
 
 from __future__ import annotations
 
-import math
 import os
 import shutil
 import tempfile

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from .format import PERIOD_US, Scenario, ScenarioError
+from .format import Scenario, ScenarioError
 from .trajectories import TRAJECTORIES
 
 STREAM_PERIOD_US = 100_000  # offboard setpoints at 10 Hz (vehicle time)

@@ -15,7 +15,7 @@ PRESENT = GYRO | ACCEL | MAG | BARO | GPS | CONTROL | AHRS | BATTERY | PREARM
 
 
 def health(fw, t_us: int) -> int:
-    from ...commander.checks import baro, gps, imu, mag, sim_link
+    from ...commander.checks import baro, imu, mag, sim_link
 
     h = CONTROL
     # The IMU plausibility check assumes the vehicle at rest: it is a pre-arm check, not a

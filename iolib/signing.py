@@ -1,0 +1,23 @@
+"""MAVLink 2 signing helpers on top of pymavlink's (which does all the signing and checking)."""
+
+from __future__ import annotations
+
+
+def check_signature_keeping_streams(mav, msgbuf, src_system, src_component) -> bool:
+    """pymavlink's check_signature, but a frame that fails it leaves the replay state as it was.
+
+    pymavlink records a frame's timestamp for its stream before it compares the signature,
+    so one forged (or bit-damaged) frame with a far-future timestamp would make every later
+    genuine frame of that stream look like a replay. The check itself stays pymavlink's.
+    Install per codec: ``mav.check_signature = functools.partial(check_signature_keeping_streams, mav)``.
+    """
+    key = (msgbuf[-13], src_system, src_component)
+    streams = mav.signing.stream_timestamps
+    had, before = key in streams, streams.get(key)
+    ok = type(mav).check_signature(mav, msgbuf, src_system, src_component)
+    if not ok:
+        if had:
+            streams[key] = before
+        else:
+            streams.pop(key, None)
+    return ok
