@@ -42,6 +42,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--log-dir", default=None, help="write fcu.tlog and fcu_steps.bin here")
     p.add_argument("--realtime", action="store_true", help="monotonic-deadline loop (no lockstep)")
     p.add_argument("--peer-timeout", type=float, default=1.0, help="wall seconds of sim silence before failing safe")
+    p.add_argument("--hil-connect-timeout", type=float, default=30.0,
+                   help="wall seconds to wait for the simulator's first datagram (it may start after us)")
     p.add_argument("--truth", action="store_true", help="DEBUG ONLY: control on the sim's ground truth")
     p.add_argument("--utc-start", type=float, default=1767225600.0,
                    help="unix time at vehicle time 0 (default 2026-01-01, fixed for determinism)")

@@ -8,9 +8,11 @@ answer got lost) is answered again from cache without running the tick twice.
 Real-time (`--realtime`): a monotonic-deadline loop at 250 Hz (sleep, then spin
 the last ~0.3 ms) runs the tick on the latest sample.
 
-If the sim goes silent for `--peer-timeout` wall seconds the fcu fails safe: it
-cuts the motors, tells every client (STATUSTEXT, severity CRITICAL) and exits
-with status 3. SIGTERM / Ctrl-C end it cleanly with a summary.
+The sim may start before or after us: until its first datagram the fcu greets it with a
+HEARTBEAT every 20 ms (for up to `--hil-connect-timeout` s). Once connected, if the sim
+goes silent for `--peer-timeout` wall seconds the fcu fails safe: it cuts the motors,
+tells every client (STATUSTEXT, severity CRITICAL) and exits with status 3. Either
+timeout exits with status 3. SIGTERM / Ctrl-C end it cleanly with a summary.
 """
 
 from __future__ import annotations
@@ -39,6 +41,9 @@ from .scheduler import Scheduler
 
 EXIT_PEER_LOST = 3
 HOUSEKEEPING_S = 0.25
+# Until the simulator first answers, greet it this often (it may start after us; it gives up
+# after --hil-connect-timeout); from its first datagram on, --peer-timeout applies.
+HIL_HELLO_S = 0.02
 SPIN_S = 0.0003
 _ARMED = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
 _CUSTOM = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
@@ -151,7 +156,8 @@ class FcuProcess:
             self.sched.add("log", 250, 30, self._task_log)
         self.last_sensor_t = -1
         self.last_controls_bytes = None
-        self.last_hil_rx = time.monotonic()
+        self.last_hil_rx = None  # wall time of the simulator's last datagram; None: not heard yet
+        self.started_wall = time.monotonic()
         self.stats = {"samples": 0, "duplicates": 0, "backwards": 0}
         self._pending_sim_acks: list = []
 
@@ -268,8 +274,7 @@ class FcuProcess:
         self.hil.send(mavlink.MAVLink_heartbeat_message(
             mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_PX4, 0, 0, mavlink.MAV_STATE_ACTIVE, 3))
 
-    def _fail_safe_peer_lost(self, silent_s: float) -> int:
-        text = f"simulator lost: no HIL data for {silent_s:.1f} s; motors off"
+    def _fail_safe_peer_lost(self, text: str) -> int:
         print(f"fcu: {text}; exiting", file=sys.stderr, flush=True)
         self.fw.fail_safe_cut(text)
         self.vehicle.flush_events()
@@ -322,15 +327,19 @@ class FcuProcess:
 
     def _housekeeping(self) -> int | None:
         now = time.monotonic()
-        silent = now - self.last_hil_rx
-        if silent > self.args.peer_timeout:
-            return self._fail_safe_peer_lost(silent)
+        if self.last_hil_rx is None:
+            if now - self.started_wall > self.args.hil_connect_timeout:
+                return self._fail_safe_peer_lost(f"no simulator answered on {self.hil.transport.description} "
+                                                 f"within {self.args.hil_connect_timeout:g} s")
+        elif now - self.last_hil_rx > self.args.peer_timeout:
+            return self._fail_safe_peer_lost(f"simulator lost: no HIL data for {now - self.last_hil_rx:.1f} s; "
+                                             f"motors off")
         self._hil_heartbeat()
         self.vehicle.wall_tick(now)
         return None
 
     def _loop_lockstep(self, poller, by_fd) -> int:
-        next_house = time.monotonic() + HOUSEKEEPING_S
+        next_house = time.monotonic() + HIL_HELLO_S
         while True:
             timeout_ms = max(0, int((next_house - time.monotonic()) * 1000) + 1)
             events = poller.poll(timeout_ms)
@@ -340,13 +349,13 @@ class FcuProcess:
                 rc = self._housekeeping()
                 if rc is not None:
                     return rc
-                next_house = time.monotonic() + HOUSEKEEPING_S
+                next_house = time.monotonic() + (HOUSEKEEPING_S if self.last_hil_rx is not None else HIL_HELLO_S)
 
     def _loop_realtime(self, poller, by_fd) -> int:
         period = self.sched.tick_period_us / 1e6
         t0 = time.monotonic()
         next_tick = t0 + period
-        next_house = t0 + HOUSEKEEPING_S
+        next_house = t0 + HIL_HELLO_S
         k = 0
         self.jitter = JitterStats()
         while True:
@@ -376,7 +385,7 @@ class FcuProcess:
                 rc = self._housekeeping()
                 if rc is not None:
                     return rc
-                next_house = time.monotonic() + HOUSEKEEPING_S
+                next_house = time.monotonic() + (HOUSEKEEPING_S if self.last_hil_rx is not None else HIL_HELLO_S)
 
     def close(self) -> None:
         self.vehicle.close()

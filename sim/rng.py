@@ -8,8 +8,6 @@ as Python floats (one numpy call per `batch` values).
 
 from __future__ import annotations
 
-import numpy as np
-
 STREAMS = {"accel": 1, "gyro": 2, "mag": 3, "baro": 4, "gps": 5, "wind": 6}
 
 
@@ -19,6 +17,8 @@ class NormalStream:
     __slots__ = ("_gen", "_buf", "_i", "_batch")
 
     def __init__(self, seed: int, name: str, batch: int = 4096):
+        import numpy as np  # here, not at the top: the launcher reads airframes without numpy's 60 ms
+
         key = STREAMS[name]
         ss = np.random.SeedSequence(int(seed) % (1 << 128), spawn_key=(key,))
         self._gen = np.random.Generator(np.random.PCG64(ss))

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from .launcher import LaunchError, ProcessGroup
 
 DEFAULT_HOME = (47.397742, 8.545594, 488.0)
+HIL_BASE_PORT = 4560  # PX4's simulator port; the sim of instance N listens on HIL_BASE_PORT + N
 
 
 @dataclass
@@ -43,10 +44,6 @@ class VehicleSpec:
     gcs_link: bool = True
     gps_fix_delay_s: float = 0.0
     physics_dt_us: int = 4000
-    # Lockstep is strictly serial, and a wake-up across cores costs more here than the overlap it
-    # buys (tools/bench, BENCHMARKS.md): pin the vehicle's processes to one core, chosen by
-    # instance so that parallel vehicles spread over the cores. None = let the OS schedule.
-    pin_cpu: bool = True
     # The communication link (fcu/mavlink/README.md): radio emulation specs, a serial GCS link, signing.
     gcs_link_spec: str | None = None  # e.g. "baud=57600,loss=0.1"
     api_link_spec: str | None = None
@@ -140,22 +137,6 @@ class RunningVehicle:
         return self.fcu_ready["links"].get(name, {}).get("port")
 
 
-def pin_to_one_cpu(group: ProcessGroup, instance: int) -> None:
-    """Put every process of this vehicle on the same allowed core (instance modulo their count)."""
-    try:
-        cpus = sorted(os.sched_getaffinity(0))
-    except (AttributeError, OSError):
-        return
-    if len(cpus) < 2:
-        return
-    cpu = cpus[instance % len(cpus)]
-    for child in group.children.values():
-        try:
-            os.sched_setaffinity(child.pid, {cpu})
-        except OSError:
-            pass  # gone already, or not allowed: scheduling stays the OS's
-
-
 def start_vehicle(spec: VehicleSpec, group: ProcessGroup | None = None, ready_timeout_s: float = 30.0) -> RunningVehicle:
     """Start (vserial,) sim and fcu; return once both report ready. On failure everything is stopped."""
     group = group or ProcessGroup()
@@ -181,15 +162,24 @@ def start_vehicle(spec: VehicleSpec, group: ProcessGroup | None = None, ready_ti
             group.spawn("vserial-gcs", _py("vserial") + ["--baud", str(spec.gcs_serial_baud), "--rate-scale", "0"])
             gcs_pair = group.wait_ready("vserial-gcs", ready_timeout_s)
         group.spawn("sim", sim_argv(spec, sim_hil))
+
+        def spawn_fcu(instance: int, hil: str) -> None:
+            argv = fcu_argv(spec, instance, hil, defaults)
+            if gcs_pair is not None:
+                argv += ["--gcs-url", f"serial:{gcs_pair['b']}:{spec.gcs_serial_baud}"]
+                if not spec.gcs_link_spec:  # a telemetry radio at the line's rate, reporting RADIO_STATUS
+                    argv += ["--gcs-link", f"baud={spec.gcs_serial_baud},radio=1"]
+            group.spawn("fcu", argv)
+
+        # A fixed instance over UDP: the sim's port is known, so both processes start at once (the
+        # fcu greets the simulator until it answers). "auto": the sim's kernel-chosen port first.
+        early = spec.link == "udp" and str(spec.instance) != "auto"
+        if early:
+            spawn_fcu(int(spec.instance), f"udpout:127.0.0.1:{HIL_BASE_PORT + int(spec.instance)}")
         sim = group.wait_ready("sim", ready_timeout_s)
         instance = int(sim["instance"])
-        hil = fcu_hil_serial or f"udpout:127.0.0.1:{sim['port']}"
-        argv = fcu_argv(spec, instance, hil, defaults)
-        if gcs_pair is not None:
-            argv += ["--gcs-url", f"serial:{gcs_pair['b']}:{spec.gcs_serial_baud}"]
-            if not spec.gcs_link_spec:  # a telemetry radio at the line's rate, reporting RADIO_STATUS
-                argv += ["--gcs-link", f"baud={spec.gcs_serial_baud},radio=1"]
-        group.spawn("fcu", argv)
+        if not early:
+            spawn_fcu(instance, fcu_hil_serial or f"udpout:127.0.0.1:{sim['port']}")
         fcu = group.wait_ready("fcu", ready_timeout_s)
         return RunningVehicle(group, spec, instance, fcu["sysid"], sim, fcu, tmpdir,
                               gcs_pair["a"] if gcs_pair else None)

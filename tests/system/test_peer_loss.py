@@ -93,3 +93,17 @@ def test_sitl_launcher_exits_nonzero_naming_the_dead_process(victim):
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
+
+
+def test_an_fcu_whose_simulator_never_answers_says_so_and_exits():
+    proc = subprocess.Popen([sys.executable, "-m", "fcu", "--instance", "250", "--hil", "udpout:127.0.0.1:9",
+                             "--hil-connect-timeout", "0.5", "--no-api-link", "--no-gcs-link"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        out, err = proc.communicate(timeout=20)
+        assert proc.returncode == 3, err
+        assert "no simulator answered on udpout:127.0.0.1:9 within 0.5 s" in err
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()

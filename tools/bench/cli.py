@@ -96,9 +96,15 @@ def run(args) -> int:
         results["realtime_max_us"] = _stats([r["max_us"] for r in runs])
         results["realtime_missed"] = _stats([r["missed_periods"] for r in runs])
     if "mavsdk" in wanted:
-        rep("mavsdk_connect_to_armable_s", clients.mavsdk_connect_to_armable, "from_launch_s",
-            lambda r: f"{r['from_discovery_s']:.2f} s of it after mavsdk discovered the autopilot; "
-                      f"both processes ready after {r['processes_ready_s']:.2f} s")
+        # A script connecting to a running vehicle, 2.5 s after it was ready: half a heartbeat
+        # period into the 1 Hz cycle, the mean case (discovery and health wait for a HEARTBEAT).
+        rep("mavsdk_connect_to_armable_s", lambda: clients.mavsdk_connect_to_armable(2.5), "from_connect_s",
+            lambda r: f"from add_any_connection, 2.5 s after the vehicle was up; {r['from_discovery_s']:.2f} s "
+                      f"of it after mavsdk discovered the autopilot (MAVSDK publishes health on each 1 Hz "
+                      f"HEARTBEAT, as with PX4)")
+        rep("mavsdk_launch_to_armable_s", clients.mavsdk_connect_to_armable, "from_launch_s",
+            lambda r: f"a script started with the vehicle: from the launch; both processes ready after "
+                      f"{r['processes_ready_s']:.2f} s")
     if "mission" in wanted:
         rep("mission_upload_100_s", lambda: clients.mission_upload(100), "upload_s")
     if "start" in wanted:

@@ -10,8 +10,13 @@ from ..launcher import ProcessGroup
 from ..vehicle_spec import VehicleSpec, start_vehicle
 
 
-def mavsdk_connect_to_armable(timeout_s: float = 30.0) -> dict:
-    """Wall seconds from launching the vehicle (and from mavsdk's first contact) to is_armable."""
+def mavsdk_connect_to_armable(connect_after_ready_s: float = 0.0, timeout_s: float = 30.0) -> dict:
+    """Wall seconds to mavsdk's is_armable, from mavsdk's add_any_connection and from the launch.
+
+    `connect_after_ready_s` > 0: the script connects to a vehicle that has been up this long (a
+    script started against a running `fcuemu sitl`); 0: the script starts with the vehicle.
+    Both phases are bound by the 1 Hz HEARTBEAT, as against PX4: MAVSDK discovers an autopilot
+    on a HEARTBEAT and publishes health to its subscribers on each HEARTBEAT."""
     from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
     from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
 
@@ -20,10 +25,14 @@ def mavsdk_connect_to_armable(timeout_s: float = 30.0) -> dict:
     try:
         v = start_vehicle(VehicleSpec(instance="auto", speed=1.0, gcs_link=False), group)
         t_ready = time.monotonic()
+        if connect_after_ready_s > 0:
+            time.sleep(max(0.0, t_ready + connect_after_ready_s - time.monotonic()))
 
         async def run():
+            nonlocal t_connect
             cfg = Configuration.create_with_component_type(ComponentType.GROUND_STATION)
             async with Mavsdk(cfg) as m:
+                t_connect = time.monotonic()
                 await m.add_any_connection(f"udpin://0.0.0.0:{14540 + v.instance}")
                 system = await m.first_autopilot(timeout_s=timeout_s)
                 t_found = time.monotonic()
@@ -31,11 +40,12 @@ def mavsdk_connect_to_armable(timeout_s: float = 30.0) -> dict:
                     if h.is_armable and h.is_global_position_ok and h.is_home_position_ok:
                         return t_found, time.monotonic()
 
+        t_connect = None
         t_found, t_armable = asyncio.run(asyncio.wait_for(run(), timeout_s))
     finally:
         group.stop()
-    return {"from_launch_s": t_armable - t_launch, "from_discovery_s": t_armable - t_found,
-            "processes_ready_s": t_ready - t_launch}
+    return {"from_connect_s": t_armable - t_connect, "from_launch_s": t_armable - t_launch,
+            "from_discovery_s": t_armable - t_found, "processes_ready_s": t_ready - t_launch}
 
 
 def mission_upload(items: int = 100) -> dict:

@@ -26,7 +26,9 @@ def campaign(tmp_path_factory):
 
 
 @pytest.fixture(autouse=True)
-def _server():
+def _server(tmp_path, monkeypatch):
+    # Our own temp dir: other tests (other workers) make run scratch directories with the same run ids.
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
     yield
     execute.shutdown()
 
