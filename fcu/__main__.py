@@ -42,6 +42,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--log-dir", default=None, help="write fcu.tlog and fcu_steps.bin here")
     p.add_argument("--realtime", action="store_true", help="monotonic-deadline loop (no lockstep)")
     p.add_argument("--peer-timeout", type=float, default=1.0, help="wall seconds of sim silence before failing safe")
+    p.add_argument("--rt-priority", type=int, default=50,
+                   help="--realtime: SCHED_FIFO priority of the loop when allowed (0 = normal scheduling)")
+    p.add_argument("--pair-token", type=int, default=0,
+                   help="sent as custom_mode of the HIL HEARTBEAT: the launcher pairs its sim and fcu so")
     p.add_argument("--hil-connect-timeout", type=float, default=30.0,
                    help="wall seconds to wait for the simulator's first datagram (it may start after us)")
     p.add_argument("--truth", action="store_true", help="DEBUG ONLY: control on the sim's ground truth")

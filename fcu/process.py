@@ -6,7 +6,8 @@ HIL_ACTUATOR_CONTROLS before the telemetry and logging tasks run (so the sim
 steps while we do the rest). A repeated sample (the sim re-offers it when an
 answer got lost) is answered again from cache without running the tick twice.
 Real-time (`--realtime`): a monotonic-deadline loop at 250 Hz (sleep, then spin
-the last ~0.3 ms) runs the tick on the latest sample.
+the last ~0.3 ms) runs the tick on the latest sample, under SCHED_FIFO where the
+system allows it (`--rt-priority`, as PX4 on Linux; the summary says which).
 
 The sim may start before or after us: until its first datagram the fcu greets it with a
 HEARTBEAT every 20 ms (for up to `--hil-connect-timeout` s). Once connected, if the sim
@@ -272,7 +273,7 @@ class FcuProcess:
     # -- loops --------------------------------------------------------------
     def _hil_heartbeat(self) -> None:
         self.hil.send(mavlink.MAVLink_heartbeat_message(
-            mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_PX4, 0, 0, mavlink.MAV_STATE_ACTIVE, 3))
+            mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_PX4, 0, self.args.pair_token, mavlink.MAV_STATE_ACTIVE, 3))
 
     def _fail_safe_peer_lost(self, text: str) -> int:
         print(f"fcu: {text}; exiting", file=sys.stderr, flush=True)
@@ -309,7 +310,7 @@ class FcuProcess:
                        "wall_time_s": round(wall, 3), "rtf": round(self.t_us / 1e6 / wall, 2) if wall > 0 else 0.0,
                        "tasks": self.sched.report(), **self.stats}
             if getattr(self, "jitter", None) is not None:
-                summary["period_jitter"] = self.jitter.summary()
+                summary["period_jitter"] = {**self.jitter.summary(), "scheduling": self.scheduling}
             emit(summary)
         return rc
 
@@ -358,6 +359,7 @@ class FcuProcess:
         next_house = t0 + HIL_HELLO_S
         k = 0
         self.jitter = JitterStats()
+        self.scheduling = _realtime_scheduling(self.args.rt_priority)
         while True:
             now = time.monotonic()
             wait = next_tick - now - SPIN_S
@@ -393,6 +395,20 @@ class FcuProcess:
             self.steplog.close()
         if self.tlog is not None:
             self.tlog.close()
+
+
+def _realtime_scheduling(priority: int) -> str:
+    """Real-time mode: ask for SCHED_FIFO, as PX4 does for its tasks on Linux, so that other
+    processes (and the sim) cannot delay a tick; without the privilege, stay SCHED_OTHER. The loop
+    sleeps all but the last ~0.3 ms of each period, and the kernel's RT throttling keeps the rest
+    of the machine alive whatever happens."""
+    if priority <= 0:
+        return "SCHED_OTHER"
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        return f"SCHED_FIFO {priority}"
+    except (AttributeError, OSError) as e:
+        return f"SCHED_OTHER (SCHED_FIFO refused: {getattr(e, 'strerror', None) or e})"
 
 
 def run(args) -> int:

@@ -204,6 +204,17 @@ class UdpIn(_Udp):
         else:
             self.clients[addr] = time.monotonic()
 
+    def recv_unadopted(self):
+        """(datagram, sender) waiting now, or None, leaving the sender unheard: a single-peer
+        transport vets a would-be peer (`adopt` it after) before it talks only to it."""
+        try:
+            return self.sock.recvfrom(UDP_MAX, socket.MSG_DONTWAIT)
+        except (BlockingIOError, InterruptedError, ConnectionRefusedError):
+            return None
+
+    def adopt(self, addr) -> None:
+        self._heard(addr)
+
     def send(self, data: bytes) -> None:
         if self.single_peer:
             if self.peer is not None:

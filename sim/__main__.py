@@ -22,6 +22,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--home", default="47.397742,8.545594,488.0", help="LAT,LON,ALT_AMSL_M")
     p.add_argument("--speed", type=float, default=1.0, help="pace at F x wall clock; 0 = as fast as possible")
     p.add_argument("--realtime", action="store_true", help="free-running physics (no lockstep)")
+    p.add_argument("--pair-token", type=int, default=None,
+                   help="UDP: adopt only a firmware whose HIL HEARTBEAT carries this custom_mode (the launcher "
+                        "pairs its sim and fcu so)")
     p.add_argument("--peer-timeout", type=float, default=1.0, help="wall seconds of fcu silence before exiting")
     p.add_argument("--connect-timeout", type=float, default=30.0, help="wall seconds to wait for the fcu")
     p.add_argument("--duration", type=float, default=None, help="stop after this many vehicle seconds")
@@ -116,7 +119,7 @@ def run(args) -> int:
     link = SimLink(plant, transport, sysid=sysid, speed=args.speed, lockstep=not args.realtime,
                    peer_timeout_s=args.peer_timeout, connect_timeout_s=args.connect_timeout,
                    truth_rate_hz=args.truth_rate, duration_s=args.duration, start_paused=args.start_paused,
-                   log=log)
+                   log=log, pair_token=args.pair_token)
     emit({"event": "ready", "process": "sim", "instance": instance, "hil": transport.description,
           "port": transport.port, "sysid": sysid, "airframe": airframe.name, "pid": os.getpid()})
     wall0 = time.monotonic()

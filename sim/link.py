@@ -83,8 +83,9 @@ class SimLink:
     def __init__(self, plant, transport, *, sysid: int = 1, speed: float = 1.0, lockstep: bool = True,
                  control_period_us: int = 4000, peer_timeout_s: float = 1.0, connect_timeout_s: float = 30.0,
                  truth_rate_hz: float = 10.0, battery_rate_hz: float = 10.0, duration_s: float | None = None,
-                 start_paused: bool = False, log=None, out=None):
+                 start_paused: bool = False, log=None, out=None, pair_token: int | None = None):
         self.plant = plant
+        self.pair_token = pair_token
         self.t = transport
         self.mav = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=SIM_COMPID)
         self.mav.robust_parsing = True
@@ -109,7 +110,8 @@ class SimLink:
         self.armed = False
         self.last_rx_wall = time.monotonic()
         self.last_tx_wall = 0.0
-        self.stats = {"cycles": 0, "resends": 0, "stale_controls": 0, "bad_frames": 0}
+        # strangers: datagrams from a firmware that was not ours (paired link), ignored
+        self.stats = {"cycles": 0, "resends": 0, "stale_controls": 0, "bad_frames": 0, "strangers": 0}
         self.wall0 = None
         self.sim0_us = plant.time_us
         self.exit_reason = None
@@ -321,16 +323,43 @@ class SimLink:
 
     # -- main loop ----------------------------------------------------------
     def wait_for_firmware(self) -> None:
-        """Block until the fcu speaks on the link (it sends HEARTBEAT first, as PX4 does)."""
+        """Block until the fcu speaks on the link (it sends HEARTBEAT first, as PX4 does).
+
+        Paired (`pair_token`, set by the launcher over UDP): only a firmware whose HEARTBEAT
+        carries the token in custom_mode is adopted. Without it, an fcu whose own sim died would
+        be adopted by the next sim that binds the freed port (instance "auto"), and keep both
+        vehicles from noticing anything."""
         deadline = time.monotonic() + self.connect_timeout_s
+        vet = self.pair_token is not None and hasattr(self.t, "recv_unadopted")
         while True:
             remaining = deadline - time.monotonic()
             if remaining <= 0:
                 raise PeerLost(f"no firmware connected on {self.t.description} within {self.connect_timeout_s:.0f} s")
             r, _, _ = select.select([self.t], [], [], min(remaining, 0.5))
-            if r and self.t.recv():
-                self.last_rx_wall = time.monotonic()
-                return
+            if not r:
+                continue
+            if not vet:
+                if self.t.recv():
+                    self.last_rx_wall = time.monotonic()
+                    return
+                continue
+            while (item := self.t.recv_unadopted()) is not None:
+                data, addr = item
+                if self._carries_token(data):
+                    self.t.adopt(addr)
+                    self.last_rx_wall = time.monotonic()
+                    return
+                self.stats["strangers"] += 1
+
+    def _carries_token(self, data: bytes) -> bool:
+        probe = mavlink.MAVLink(None)
+        probe.robust_parsing = True
+        try:
+            msgs = probe.parse_buffer(data) or []
+        except mavlink.MAVError:
+            return False
+        return any(m.get_msgId() == mavlink.MAVLINK_MSG_ID_HEARTBEAT and m.custom_mode == self.pair_token
+                   for m in msgs)
 
     def run(self) -> int:
         """Run until the duration ends, the firmware goes silent, or a signal stops us."""

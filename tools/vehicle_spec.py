@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import os
+import secrets
 import shutil
 import sys
 import tempfile
@@ -161,10 +162,12 @@ def start_vehicle(spec: VehicleSpec, group: ProcessGroup | None = None, ready_ti
             # The wire only (unthrottled): the fcu's link emulation is the radio, in vehicle time.
             group.spawn("vserial-gcs", _py("vserial") + ["--baud", str(spec.gcs_serial_baud), "--rate-scale", "0"])
             gcs_pair = group.wait_ready("vserial-gcs", ready_timeout_s)
-        group.spawn("sim", sim_argv(spec, sim_hil))
+        # Pairs this sim with this fcu: a sim adopts only the firmware whose HIL HEARTBEAT carries it.
+        token = secrets.randbits(31) + 1
+        group.spawn("sim", sim_argv(spec, sim_hil) + ["--pair-token", str(token)])
 
         def spawn_fcu(instance: int, hil: str) -> None:
-            argv = fcu_argv(spec, instance, hil, defaults)
+            argv = fcu_argv(spec, instance, hil, defaults) + ["--pair-token", str(token)]
             if gcs_pair is not None:
                 argv += ["--gcs-url", f"serial:{gcs_pair['b']}:{spec.gcs_serial_baud}"]
                 if not spec.gcs_link_spec:  # a telemetry radio at the line's rate, reporting RADIO_STATUS

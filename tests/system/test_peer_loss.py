@@ -59,6 +59,32 @@ def test_fcu_reports_a_killed_sim_within_a_second_and_exits():
         group.stop()
 
 
+def test_a_sim_taking_over_the_dead_sims_port_does_not_adopt_its_fcu():
+    """Instance "auto" hands the next sim the first free port: a killed sim's. That sim must wait
+    for its own fcu (the launcher pairs them), so the orphaned fcu still notices its loss."""
+    group, v = _start()
+    intruder = None
+    try:
+        time.sleep(0.5)
+        sim, fcu = group.children["sim"], group.children["fcu"]
+        t0 = time.monotonic()
+        os.kill(sim.pid, signal.SIGKILL)
+        sim.proc.wait()
+        intruder = subprocess.Popen([sys.executable, "-m", "sim", "--instance", str(v.instance), "--pair-token", "7",
+                                     "--connect-timeout", "10"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                    text=True, start_new_session=True)
+        assert "ready" in intruder.stdout.readline()  # bound to the dead sim's port
+        rc = _wait_exit(fcu.proc, 5.0)
+        assert rc == 3, f"fcu exit status {rc}: " + (_diagnose(fcu.proc) if rc is None else "")
+        assert time.monotonic() - t0 < 2.5
+        assert "simulator lost" in fcu.proc.stderr.read()
+    finally:
+        if intruder is not None and intruder.poll() is None:
+            os.killpg(intruder.pid, signal.SIGKILL)
+            intruder.wait()
+        group.stop()
+
+
 def test_sim_exits_with_a_clear_message_when_the_fcu_is_killed():
     group, v = _start()
     try:

@@ -44,7 +44,20 @@ def machine() -> str:
         pass
     load = os.getloadavg()
     return (f"{cpu}, {os.cpu_count()} cores, {platform.system()} {platform.release()}, Python "
-            f"{platform.python_version()}; load average at start {load[0]:.2f}")
+            f"{platform.python_version()}; load average at start {load[0]:.2f}; {_bytecode()}")
+
+
+def _bytecode() -> str:
+    """Start-up times depend on it: without cached bytecode every process compiles our modules."""
+    import importlib.util
+
+    import fcu.process
+
+    cached = os.path.exists(importlib.util.cache_from_source(fcu.process.__file__))
+    note = "bytecode cached" if cached else "no cached bytecode (each process compiles fcuemu's modules, ~0.1 s)"
+    if os.environ.get("PYTHONDONTWRITEBYTECODE"):
+        note += ", PYTHONDONTWRITEBYTECODE set"
+    return note
 
 
 def _stats(values: list) -> dict:
@@ -95,6 +108,8 @@ def run(args) -> int:
         results["realtime_p99_us"] = _stats([r["p99_us"] for r in runs])
         results["realtime_max_us"] = _stats([r["max_us"] for r in runs])
         results["realtime_missed"] = _stats([r["missed_periods"] for r in runs])
+        notes["realtime"] = (f"{runs[-1].get('ticks', 0)} ticks a run; the fcu's loop ran "
+                             f"{runs[-1].get('scheduling', 'SCHED_OTHER')}")
     if "mavsdk" in wanted:
         # A script connecting to a running vehicle, 2.5 s after it was ready: half a heartbeat
         # period into the 1 Hz cycle, the mean case (discovery and health wait for a HEARTBEAT).
