@@ -9,7 +9,6 @@ explains a refusal that way ("Arming denied: ..."), so a refused command can say
 from __future__ import annotations
 
 import math
-import threading
 import time
 from dataclasses import dataclass, field
 
@@ -92,15 +91,7 @@ class CommandClient:
     def _exchange(self, command: int, build) -> CommandOutcome:
         link = self.link
         sysid = link.target
-        texts: list = []
-        lock = threading.Lock()
-
-        def on_text(src, st):
-            if src == sysid:
-                with lock:
-                    texts.append(st)
-
-        link.text_listeners.append(on_text)
+        texts, stop_texts = link.collect_texts(sysid)
         out = CommandOutcome(command, None)
         t0 = time.monotonic()
         try:
@@ -142,10 +133,9 @@ class CommandClient:
                         # PX4 sends the reason as STATUSTEXT around the ACK: give it a moment.
                         link.wait_for(lambda: bool(texts), 0.3)
         finally:
-            link.text_listeners.remove(on_text)
+            stop_texts()
             out.elapsed_s = time.monotonic() - t0
-        with lock:
-            out.texts = list(texts)
+        out.texts = list(texts)
         return out
 
     # -- helpers for what a ground station asks often ---------------------------------------------

@@ -484,6 +484,21 @@ class Link:
                         continue
                 self.cond.wait(min(remaining, 0.5))
 
+    def collect_texts(self, sysid: int | None = None):
+        """(list, stop): the STATUSTEXTs (StatusText) vehicle `sysid` (default: the target) sends
+        from now until `stop()` is called, in order; PX4 explains a refusal that way."""
+        sysid = self.target if sysid is None else sysid
+        texts: list = []
+        lock = threading.Lock()
+
+        def on_text(src, st):
+            if src == sysid:
+                with lock:
+                    texts.append(st)
+
+        self.text_listeners.append(on_text)
+        return texts, lambda: self.text_listeners.remove(on_text)
+
     def check_alive(self) -> None:
         v = self.vehicles.get(self.target) if self.target is not None else None
         if v is not None and v.last_heartbeat_t is not None:

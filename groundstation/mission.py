@@ -11,7 +11,6 @@ Clear: MISSION_CLEAR_ALL -> MISSION_ACK. Set current: MISSION_SET_CURRENT -> MIS
 
 from __future__ import annotations
 
-import threading
 import time
 
 from .link import Link, mavlink
@@ -47,19 +46,6 @@ class MissionClient:
         v = self.link.vehicle
         return v.sysid, v.compid
 
-    def _texts(self):
-        texts = []
-        lock = threading.Lock()
-        sysid = self.link.target
-
-        def on_text(src, st):
-            if src == sysid:
-                with lock:
-                    texts.append(st)
-
-        self.link.text_listeners.append(on_text)
-        return texts, on_text
-
     @staticmethod
     def _for_us(m, link) -> bool:
         return getattr(m, "target_system", 0) in (0, link.source_system)
@@ -72,7 +58,7 @@ class MissionClient:
         if n == 0:
             self.clear(mission_type)
             return {"count": 0, "retries": 0}
-        texts, cb = self._texts()
+        texts, stop_texts = link.collect_texts()
         t0 = time.monotonic()
         retries = 0
         try:
@@ -118,7 +104,7 @@ class MissionClient:
                         if progress:
                             progress(len(sent_items), n)
         finally:
-            link.text_listeners.remove(cb)
+            stop_texts()
         self.stats["retries"] += retries
         return {"count": n, "retries": retries, "elapsed_s": round(time.monotonic() - t0, 3)}
 
@@ -126,7 +112,7 @@ class MissionClient:
     def download(self, mission_type: int = 0, progress=None) -> list:
         link = self.link
         ts, tc = self._target()
-        texts, cb = self._texts()
+        texts, stop_texts = link.collect_texts()
         try:
             with link.subscribe({"MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ITEM", "MISSION_ACK"}, ts) as sub:
                 count = None
@@ -179,14 +165,14 @@ class MissionClient:
                         progress(seq + 1, count)
                 link.send(mavlink.MAVLink_mission_ack_message(ts, tc, ACCEPTED, mission_type))
         finally:
-            link.text_listeners.remove(cb)
+            stop_texts()
         return items
 
     # -- clear / current -----------------------------------------------------------------------
     def clear(self, mission_type: int = 0) -> None:
         link = self.link
         ts, tc = self._target()
-        texts, cb = self._texts()
+        texts, stop_texts = link.collect_texts()
         try:
             with link.subscribe({"MISSION_ACK"}, ts) as sub:
                 for _ in range(self.retries + 1):
@@ -204,7 +190,7 @@ class MissionClient:
                         link.wait_for(lambda: bool(texts), 0.3)
                         raise MissionError("mission clear refused", m.type, _reason(texts))
         finally:
-            link.text_listeners.remove(cb)
+            stop_texts()
         raise MissionError("mission clear: no MISSION_ACK", timeout=True)
 
     def set_current(self, seq: int) -> int:

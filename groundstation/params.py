@@ -12,7 +12,6 @@
 from __future__ import annotations
 
 import struct
-import threading
 import time
 from dataclasses import dataclass
 
@@ -105,24 +104,11 @@ class ParamClient:
         v = self.link.vehicle
         return v.sysid, v.compid
 
-    def _collect_texts(self):
-        texts = []
-        lock = threading.Lock()
-        sysid = self.link.target
-
-        def on_text(src, st):
-            if src == sysid:
-                with lock:
-                    texts.append(st.text)
-
-        self.link.text_listeners.append(on_text)
-        return texts, on_text
-
     # -- read ----------------------------------------------------------------------------
     def read(self, name: str) -> Param:
         ts, tc = self._target()
         link = self.link
-        texts, cb = self._collect_texts()
+        texts, stop_texts = link.collect_texts()
         try:
             with link.subscribe({"PARAM_VALUE", "PARAM_ERROR"}, ts) as sub:
                 for _ in range(self.retries + 1):
@@ -140,10 +126,10 @@ class ParamClient:
                             raise ParamError(f"{name}: PARAM_ERROR {_error_name(m.error)}",
                                              _reason(texts, name))
                         return self.decode(m)
-                    if any(name in t for t in texts):
+                    if any(name in t.text for t in texts):
                         break  # the vehicle said why it does not answer
         finally:
-            link.text_listeners.remove(cb)
+            stop_texts()
         reason = _reason(texts, name)
         if reason:
             raise ParamError(f"cannot read {name}", reason)
@@ -211,7 +197,7 @@ class ParamClient:
         raw4 = paramfile.encode_bytes(v, ptype, self.bytewise)
         ts, tc = self._target()
         link = self.link
-        texts, cb = self._collect_texts()
+        texts, stop_texts = link.collect_texts()
         echo = None
         try:
             with link.subscribe({"PARAM_VALUE", "PARAM_ERROR"}, ts) as sub:
@@ -232,12 +218,12 @@ class ParamClient:
                         echo = self.decode(m)
                     if echo is not None:
                         break
-                    if any(name in t for t in texts):
+                    if any(name in t.text for t in texts):
                         break  # refused without an echo (e.g. unknown name): no point retrying
                 if echo is not None and not paramfile.same_value(echo.value, v, echo.ptype):
                     link.wait_for(lambda: bool(texts), 0.3)
         finally:
-            link.text_listeners.remove(cb)
+            stop_texts()
         if echo is None:
             reason = _reason(texts, name)
             if reason:
@@ -251,10 +237,9 @@ class ParamClient:
 
 def _reason(texts, name: str) -> str | None:
     for t in reversed(texts):
-        if name in t:
-            return t
+        if name in t.text:
+            return t.text
     for t in reversed(texts):
-        low = t.lower()
-        if "param" in low:
-            return t
+        if "param" in t.text.lower():
+            return t.text
     return None

@@ -14,8 +14,9 @@ import hashlib
 import os
 
 from iolib.files import atomic_write
+from iolib.signing import KEY_LEN, key_from_text as shared_key_from_text
+from iolib.signing import key_from_passphrase  # noqa: F401  (gcs signing --passphrase)
 
-KEY_LEN = 32
 
 
 class SigningKeyError(ValueError):
@@ -27,18 +28,7 @@ def key_from_text(text: str) -> bytes:
     t = text.strip()
     if t.startswith("@"):
         return read_key_file(t[1:])
-    if len(t) == 2 * KEY_LEN:
-        try:
-            return bytes.fromhex(t)
-        except ValueError:
-            pass
-    if not t:
-        raise SigningKeyError("an empty signing key")
-    return key_from_passphrase(t)
-
-
-def key_from_passphrase(text: str) -> bytes:
-    return hashlib.sha256(text.encode("utf-8")).digest()
+    return shared_key_from_text(t, SigningKeyError)
 
 
 def default_key_file() -> str:

@@ -2,6 +2,28 @@
 
 from __future__ import annotations
 
+import hashlib
+
+KEY_LEN = 32  # bytes: a MAVLink 2 signing secret key
+
+
+def key_from_passphrase(text: str) -> bytes:
+    return hashlib.sha256(text.encode("utf-8")).digest()
+
+
+def key_from_text(text: str, error: type[Exception] = ValueError) -> bytes:
+    """64 hex digits -> those 32 bytes; anything else is a passphrase -> SHA-256(passphrase).
+    An empty text raises `error`."""
+    t = text.strip()
+    if len(t) == 2 * KEY_LEN:
+        try:
+            return bytes.fromhex(t)
+        except ValueError:
+            pass
+    if not t:
+        raise error("an empty signing key")
+    return key_from_passphrase(t)
+
 
 def check_signature_keeping_streams(mav, msgbuf, src_system, src_component) -> bool:
     """pymavlink's check_signature, but a frame that fails it leaves the replay state as it was.

@@ -41,7 +41,7 @@ import time
 import types
 
 from iolib.files import atomic_write
-from iolib.signing import check_signature_keeping_streams
+from iolib.signing import KEY_LEN, check_signature_keeping_streams, key_from_text as shared_key_from_text
 
 from .dialect import mavlink as m
 
@@ -49,7 +49,6 @@ ALLOWED_UNSIGNED = frozenset({m.MAVLINK_MSG_ID_HEARTBEAT, m.MAVLINK_MSG_ID_RADIO
 SIGNING_EPOCH_S = 1420070400  # timestamps count 10 us since 2015-01-01 00:00 UTC
 SAVE_PERIOD_S = 5.0
 REPORT_PERIOD_S = 5.0
-KEY_LEN = 32
 
 
 class SigningError(ValueError):
@@ -58,15 +57,7 @@ class SigningError(ValueError):
 
 def key_from_text(text: str) -> bytes:
     """64 hex digits -> those 32 bytes; anything else is a passphrase -> SHA-256(passphrase)."""
-    t = text.strip()
-    if len(t) == 2 * KEY_LEN:
-        try:
-            return bytes.fromhex(t)
-        except ValueError:
-            pass
-    if not t:
-        raise SigningError("an empty signing key")
-    return hashlib.sha256(t.encode("utf-8")).digest()
+    return shared_key_from_text(text, SigningError)
 
 
 def timestamp_now() -> int:
