@@ -175,7 +175,8 @@ def start_vehicle(spec: VehicleSpec, group: ProcessGroup | None = None, ready_ti
             group.spawn("fcu", argv)
 
         # A fixed instance over UDP: the sim's port is known, so both processes start at once (the
-        # fcu greets the simulator until it answers). "auto": the sim's kernel-chosen port first.
+        # fcu greets the simulator until it answers). "auto": the sim takes the first free instance
+        # (port HIL_BASE_PORT + N) and reports it; serial: the pty pair's far end. Then the fcu.
         early = spec.link == "udp" and str(spec.instance) != "auto"
         if early:
             spawn_fcu(int(spec.instance), f"udpout:127.0.0.1:{HIL_BASE_PORT + int(spec.instance)}")
