@@ -160,10 +160,23 @@ class SimVehicle:
     def command(self, command: int, *params, timeout_s: float = 5.0) -> int:
         """COMMAND_LONG to the vehicle; returns the final MAV_RESULT (IN_PROGRESS extends the wait)."""
         p = [float(v) for v in params] + [math.nan] * (7 - len(params))
+        return self._exchange(command, lambda confirmation: self.conn.mav.command_long_send(
+            self.sysid, 1, command, confirmation, *p), timeout_s)
+
+    def command_int(self, command: int, frame: int, p1, p2, p3, p4, x: int, y: int, z: float,
+                    timeout_s: float = 5.0) -> int:
+        """COMMAND_INT (e.g. DO_REPOSITION); returns the final MAV_RESULT."""
+        return self._exchange(command, lambda _: self.conn.mav.command_int_send(
+            self.sysid, 1, frame, command, 0, 0, float(p1), float(p2), float(p3), float(p4), int(x), int(y),
+            float(z)), timeout_s)
+
+    def _exchange(self, command: int, send, timeout_s: float) -> int:
+        """Send, and re-send each second (as a ground station does: an answer can be lost) until
+        the final COMMAND_ACK; `send(confirmation)`."""
         confirmation = 0
         deadline = time.monotonic() + timeout_s
         while True:
-            self.conn.mav.command_long_send(self.sysid, 1, command, confirmation, *p)
+            send(confirmation)
             try:
                 ack = self.recv("COMMAND_ACK", min(1.0, max(0.05, deadline - time.monotonic())),
                                 lambda a: a.command == command and a.result != m.MAV_RESULT_IN_PROGRESS)
@@ -174,13 +187,6 @@ class SimVehicle:
                 continue
             self._last_ack = ack
             return ack.result
-
-    def command_int(self, command: int, frame: int, p1, p2, p3, p4, x: int, y: int, z: float,
-                    timeout_s: float = 5.0) -> int:
-        """COMMAND_INT (e.g. DO_REPOSITION); returns the MAV_RESULT."""
-        self.conn.mav.command_int_send(self.sysid, 1, frame, command, 0, 0, float(p1), float(p2), float(p3),
-                                       float(p4), int(x), int(y), float(z))
-        return self.recv("COMMAND_ACK", timeout_s, lambda a: a.command == command).result
 
     def _sim_control(self, action: int, n: float = math.nan, speed: float = math.nan, timeout_s: float = 10.0) -> None:
         result = self.command(SIM_CONTROL_CMD, action, n, speed, timeout_s=timeout_s)

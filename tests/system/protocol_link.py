@@ -71,16 +71,24 @@ class Link:
             msg = self.conn.recv_match(blocking=True, timeout=min(left, 0.02 if self.periodic else 0.2))
             if msg is None:
                 continue
-            t = msg.get_type()
-            boot_ms = getattr(msg, "time_boot_ms", None)
-            if boot_ms is not None and msg.get_srcComponent() == 1:
-                self.last_boot_ms = boot_ms
-            if t == "STATUSTEXT":
-                if msg.id:  # a chunk of a long text (MAVLink 2 id / chunk_seq): keep the text so far
-                    msg.text = self._chunks[msg.id] = self._chunks.get(msg.id, "") + msg.text
-                self.texts.append(msg.text)
-            if t in types and (cond is None or cond(msg)):
+            self._note(msg)
+            if msg.get_type() in types and (cond is None or cond(msg)):
                 return msg
+
+    def _note(self, msg) -> None:
+        boot_ms = getattr(msg, "time_boot_ms", None)
+        if boot_ms is not None and msg.get_srcComponent() == 1:
+            self.last_boot_ms = boot_ms
+        if msg.get_type() == "STATUSTEXT":
+            if msg.id:  # a chunk of a long text (MAVLink 2 id / chunk_seq): keep the text so far
+                msg.text = self._chunks[msg.id] = self._chunks.get(msg.id, "") + msg.text
+            self.texts.append(msg.text)
+
+    def drain(self) -> None:
+        """Read everything already waiting. A link nobody read for a while has a full socket buffer
+        (telemetry), where the kernel would drop the answer to what we send next."""
+        while (msg := self.conn.recv_match(blocking=False)) is not None:
+            self._note(msg)
 
     def expect(self, types, timeout: float = 5.0, cond=None, what: str = ""):
         msg = self.recv(types, timeout, cond)
@@ -100,6 +108,7 @@ class Link:
                 timeout: float = 3.0, expect_ack: bool = True):
         p = list(params) + [NAN] * (7 - len(params))
         ts = self.target if target_system is None else target_system
+        self.drain()
         self.mav.command_long_send(ts, target_component, cmd, confirmation, *p)
         if not expect_ack:
             return None
@@ -107,6 +116,7 @@ class Link:
 
     def request(self, msg_id: int, name: str, timeout: float = 3.0):
         """REQUEST_MESSAGE: returns (COMMAND_ACK, the message or None); the message may come before the ack."""
+        self.drain()
         self.mav.command_long_send(self.target, 1, m.MAV_CMD_REQUEST_MESSAGE, 0, msg_id, *([NAN] * 6))
         ack = got = None
         deadline = time.monotonic() + timeout
@@ -125,6 +135,7 @@ class Link:
 
     def command_int(self, cmd: int, frame: int, p1=NAN, p2=NAN, p3=NAN, p4=NAN, x=0, y=0, z=NAN,
                     timeout: float = 3.0):
+        self.drain()
         self.mav.command_int_send(self.target, 1, frame, cmd, 0, 0, p1, p2, p3, p4, x, y, z)
         return self.expect("COMMAND_ACK", timeout, lambda a: a.command == cmd, f"COMMAND_ACK for {cmd}")
 
@@ -138,6 +149,7 @@ class Link:
 
     # -- parameters ----------------------------------------------------------------------
     def param_set(self, name: str, raw: float, ptype: int) -> None:
+        self.drain()
         self.mav.param_set_send(self.target, 1, name.encode(), raw, ptype)
 
     def param_read(self, name: str, timeout: float = 3.0):
@@ -152,6 +164,7 @@ class Link:
 
     def upload(self, items, timeout: float = 10.0):
         """A clean upload, answering each request once; returns the final MISSION_ACK."""
+        self.drain()
         self.mav.mission_count_send(self.target, 1, len(items), 0)
         deadline = time.monotonic() + timeout
         while True:
