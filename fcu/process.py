@@ -38,6 +38,7 @@ from .mavlink.vehicle import VehicleInterface
 from .params import ParamError, ParamRegistry
 
 from iolib.fast import Decoder, Encoder
+from iolib.spin import SpinGovernor
 from .scheduler import Scheduler
 
 EXIT_PEER_LOST = 3
@@ -45,6 +46,11 @@ HOUSEKEEPING_S = 0.25
 # Until the simulator first answers, greet it this often (it may start after us; it gives up
 # after --hil-connect-timeout); from its first datagram on, --peer-timeout applies.
 HIL_HELLO_S = 0.02
+# Lockstep: when the next sample came sooner than this after our controls (a free-running sim),
+# busy-wait up to this long for it before blocking; at speed 1 the sim's pacing makes the gap
+# ~4 ms and we block at once. A process that is running when its datagram comes needs no
+# wake-up, the dearest part of a cycle here (BENCHMARKS.md).
+LOCKSTEP_SPIN_S = 0.001
 SPIN_S = 0.0003
 _ARMED = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
 _CUSTOM = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
@@ -158,6 +164,8 @@ class FcuProcess:
         self.last_sensor_t = -1
         self.last_controls_bytes = None
         self.last_hil_rx = None  # wall time of the simulator's last datagram; None: not heard yet
+        self._controls_sent = 0.0  # perf_counter when our last controls left
+        self.sample_gap_s = 1.0  # from our controls to the sim's next sample (lockstep spin or block)
         self.started_wall = time.monotonic()
         self.stats = {"samples": 0, "duplicates": 0, "backwards": 0}
         self._pending_sim_acks: list = []
@@ -196,6 +204,8 @@ class FcuProcess:
             return
         self.last_sensor_t = t
         self.stats["samples"] += 1
+        now = time.perf_counter()
+        self.sample_gap_s = now - self._controls_sent
         self.fw.on_sensor(sample)
         if not self.args.realtime:
             self.t_us = t
@@ -264,6 +274,7 @@ class FcuProcess:
         buf = self._controls_enc.pack(self.last_sensor_t, controls, mode, 1)
         self.last_controls_bytes = buf
         self.hil.send_bytes(buf)
+        self._controls_sent = time.perf_counter()
         if self.tlog is not None:
             self.tlog(buf)
 
@@ -309,6 +320,8 @@ class FcuProcess:
             summary = {"event": "summary", "process": "fcu", "rc": rc, "sim_time_s": self.t_us / 1e6,
                        "wall_time_s": round(wall, 3), "rtf": round(self.t_us / 1e6 / wall, 2) if wall > 0 else 0.0,
                        "tasks": self.sched.report(), **self.stats}
+            if getattr(self, "spin", None) is not None:
+                summary["spin_backoffs"] = self.spin.backoffs
             if getattr(self, "jitter", None) is not None:
                 summary["period_jitter"] = {**self.jitter.summary(), "scheduling": self.scheduling}
             emit(summary)
@@ -341,8 +354,16 @@ class FcuProcess:
 
     def _loop_lockstep(self, poller, by_fd) -> int:
         next_house = time.monotonic() + HIL_HELLO_S
+        hil = self.hil.transport
+        gov = SpinGovernor(LOCKSTEP_SPIN_S if hil.datagram else 0.0)
+        self.spin = gov
         while True:
-            timeout_ms = max(0, int((next_house - time.monotonic()) * 1000) + 1)
+            if (self.sample_gap_s < LOCKSTEP_SPIN_S and (spin := gov.check(time.perf_counter()))
+                    and hil.spin_readable(spin)):
+                self._service_hil()
+                timeout_ms = 0  # the other links: only what is there, then back to the sim
+            else:
+                timeout_ms = max(0, int((next_house - time.monotonic()) * 1000) + 1)
             events = poller.poll(timeout_ms)
             if events:
                 self._service(events, by_fd)

@@ -91,6 +91,7 @@ def open_transport(url: str, default_baud: int = 57600, connect_timeout_s: float
 class _Udp:
     datagram = True
     _rcvtimeo = None
+    _spin_poll = None
 
     def write(self, data: bytes) -> None:
         self.send(data)
@@ -120,6 +121,22 @@ class _Udp:
             return None
         self._heard(addr)
         return data
+
+    def spin_readable(self, spin_s: float) -> bool:
+        """Busy-wait up to `spin_s` for a datagram, yielding the CPU each round; True once one
+        waits. Lockstep's hot path: a peer that is running when the datagram comes needs no
+        wake-up, and a wake-up across cores is the dearest part of a cycle (BENCHMARKS.md)."""
+        p = self._spin_poll
+        if p is None:
+            p = self._spin_poll = select.poll()
+            p.register(self.sock.fileno(), select.POLLIN)
+        end = time.perf_counter() + spin_s
+        while True:
+            if p.poll(0):
+                return True
+            if time.perf_counter() >= end:
+                return False
+            os.sched_yield()  # a partner on this core gets to run
 
     def recv_datagrams(self) -> list:
         """Every datagram waiting now."""

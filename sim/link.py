@@ -40,6 +40,7 @@ import time
 from pymavlink.dialects.v20 import common as mavlink
 
 from iolib.fast import Decoder, Encoder
+from iolib.spin import SpinGovernor
 from iolib.transport import UdpIn, open_transport
 
 SIM_CONTROL_CMD = 31010  # MAV_CMD_USER_1: time control
@@ -51,6 +52,9 @@ FAULT_IDS = {1: "motor1_efficiency", 2: "motor2_efficiency", 3: "motor3_efficien
              10: "gps_lost", 11: "mag_lost", 12: "baro_lost"}
 SIM_COMPID = 51
 RESEND_S = 0.1
+# Busy-wait this long for the controls before blocking (iolib spin_readable): cheaper than being
+# woken, and the fcu answers within a fraction of it.
+SPIN_S = 0.001
 KEEPALIVE_S = 0.25
 EXIT_PEER_LOST = 3
 
@@ -86,6 +90,7 @@ class SimLink:
                  start_paused: bool = False, log=None, out=None, pair_token: int | None = None):
         self.plant = plant
         self.pair_token = pair_token
+        self.spin = SpinGovernor(SPIN_S)
         self.t = transport
         self.mav = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=SIM_COMPID)
         self.mav.robust_parsing = True
@@ -220,6 +225,9 @@ class SimLink:
         draining reads): at 250 Hz x 50 the system calls are a large share of a cycle."""
         if not self.t.datagram:
             return self._receive(wait_s)
+        spin = self.spin.check(time.perf_counter())
+        if spin:
+            self.t.spin_readable(spin)  # the answer usually comes within the fcu's step
         deadline = None
         while True:
             data = self.t.recv_wait(wait_s)
@@ -447,7 +455,8 @@ class SimLink:
                     self._finish_steps()
 
     def summary(self) -> dict:
-        return {"sim_time_s": (self.plant.time_us) / 1e6, **self.stats, "exit": self.exit_reason}
+        return {"sim_time_s": (self.plant.time_us) / 1e6, **self.stats, "spin_backoffs": self.spin.backoffs,
+                "exit": self.exit_reason}
 
 
 STATE_LOG_COLUMNS = (["t_us", "x", "y", "z", "vx", "vy", "vz", "qw", "qx", "qy", "qz", "p", "q", "r",

@@ -87,6 +87,21 @@ def test_a_single_peer_udpout_hears_only_its_remote_and_survives_the_remote_goin
             t.close()
 
 
+def test_spin_readable_busy_waits_a_bounded_time_and_sees_a_waiting_datagram():
+    a = UdpIn("127.0.0.1", 0)
+    b = open_transport(f"udpout:127.0.0.1:{a.port}")
+    try:
+        t0 = time.perf_counter()
+        assert a.spin_readable(0.002) is False
+        assert time.perf_counter() - t0 >= 0.002
+        b.send(b"x")
+        assert a.spin_readable(2.0) is True
+        assert a.recv_nowait() == b"x"
+    finally:
+        a.close()
+        b.close()
+
+
 def test_tcp_server_takes_several_clients_and_a_client_notices_the_server_going():
     server = open_transport("tcpin:127.0.0.1:0")
     c1 = TcpClient("127.0.0.1", server.port)
