@@ -385,7 +385,11 @@ class FcuProcess:
             now = time.monotonic()
             wait = next_tick - now - SPIN_S
             if wait > 0:
-                events = poller.poll(int(wait * 1000))
+                if wait >= 0.001:
+                    events = poller.poll(int(wait * 1000))  # whole milliseconds, links serviced meanwhile
+                else:
+                    time.sleep(wait)  # the sub-millisecond rest: asleep, not polling in a loop
+                    events = poller.poll(0)
                 if events:
                     self._service(events, by_fd)
                 continue
