@@ -484,6 +484,27 @@ class Link:
                         continue
                 self.cond.wait(min(remaining, 0.5))
 
+    def ask(self, sub: "Subscription", send, accept, tries: int, per_try_s: float, on_silence=None):
+        """Request and answer with retries, as every MAVLink micro-protocol does it: `send()`, then
+        hand each message `sub` delivers to `accept`, whose first non-None result is the answer; after
+        `per_try_s` without one, send again, `tries` times in all. `on_silence()`, called after each
+        unanswered try, may return True to stop early. None when nothing answered; a lost link
+        raises (check_alive); `accept` raises for a refusal."""
+        for _ in range(tries):
+            send()
+            deadline = time.monotonic() + per_try_s
+            while True:
+                m = sub.get(deadline - time.monotonic())
+                if m is None:
+                    self.check_alive()
+                    break
+                result = accept(m)
+                if result is not None:
+                    return result
+            if on_silence is not None and on_silence():
+                break
+        return None
+
     def collect_texts(self, sysid: int | None = None):
         """(list, stop): the STATUSTEXTs (StatusText) vehicle `sysid` (default: the target) sends
         from now until `stop()` is called, in order; PX4 explains a refusal that way."""

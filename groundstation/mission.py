@@ -46,6 +46,10 @@ class MissionClient:
         v = self.link.vehicle
         return v.sysid, v.compid
 
+    def _count_retry(self) -> bool:
+        self.stats["retries"] += 1
+        return False  # keep trying
+
     @staticmethod
     def _for_us(m, link) -> bool:
         return getattr(m, "target_system", 0) in (0, link.source_system)
@@ -115,49 +119,36 @@ class MissionClient:
         texts, stop_texts = link.collect_texts()
         try:
             with link.subscribe({"MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ITEM", "MISSION_ACK"}, ts) as sub:
-                count = None
-                for _ in range(self.retries + 1):
-                    link.send(mavlink.MAVLink_mission_request_list_message(ts, tc, mission_type))
-                    deadline = time.monotonic() + self.per_try_s
-                    while count is None:
-                        m = sub.get(deadline - time.monotonic())
-                        if m is None:
-                            link.check_alive()
-                            break
-                        if not self._for_us(m, link) or getattr(m, "mission_type", 0) != mission_type:
-                            continue
-                        if m.get_type() == "MISSION_COUNT":
-                            count = m.count
-                        elif m.get_type() == "MISSION_ACK" and m.type != ACCEPTED:
-                            raise MissionError("mission download refused", m.type, _reason(texts))
-                    if count is not None:
-                        break
-                    self.stats["retries"] += 1
+                def count_of(m):
+                    if not self._for_us(m, link) or getattr(m, "mission_type", 0) != mission_type:
+                        return None
+                    if m.get_type() == "MISSION_COUNT":
+                        return m.count
+                    if m.get_type() == "MISSION_ACK" and m.type != ACCEPTED:
+                        raise MissionError("mission download refused", m.type, _reason(texts))
+                    return None
+
+                count = link.ask(sub, lambda: link.send(mavlink.MAVLink_mission_request_list_message(ts, tc, mission_type)),
+                                 count_of, self.retries + 1, self.per_try_s, self._count_retry)
                 if count is None:
                     raise MissionError("mission download: no MISSION_COUNT", reason=_reason(texts), timeout=True)
                 items: list = [None] * count
                 for seq in range(count):
-                    got = None
-                    for _ in range(self.retries + 1):
-                        link.send(mavlink.MAVLink_mission_request_int_message(ts, tc, seq, mission_type))
-                        deadline = time.monotonic() + self.per_try_s
-                        while got is None:
-                            m = sub.get(deadline - time.monotonic())
-                            if m is None:
-                                link.check_alive()
-                                break
-                            if not self._for_us(m, link) or getattr(m, "mission_type", 0) != mission_type:
-                                continue
-                            t = m.get_type()
-                            if t == "MISSION_ACK" and m.type != ACCEPTED:
-                                raise MissionError(f"mission download refused at item {seq}", m.type, _reason(texts))
-                            if t in ("MISSION_ITEM_INT", "MISSION_ITEM") and m.seq == seq:
-                                got = MissionItem.from_wire(m.frame, m.command, m.param1, m.param2, m.param3,
-                                                            m.param4, m.x, m.y, m.z, m.autocontinue, m.current,
-                                                            is_int=(t == "MISSION_ITEM_INT"))
-                        if got is not None:
-                            break
-                        self.stats["retries"] += 1
+                    def item_of(m):
+                        if not self._for_us(m, link) or getattr(m, "mission_type", 0) != mission_type:
+                            return None
+                        t = m.get_type()
+                        if t == "MISSION_ACK" and m.type != ACCEPTED:
+                            raise MissionError(f"mission download refused at item {seq}", m.type, _reason(texts))
+                        if t in ("MISSION_ITEM_INT", "MISSION_ITEM") and m.seq == seq:
+                            return MissionItem.from_wire(m.frame, m.command, m.param1, m.param2, m.param3,
+                                                         m.param4, m.x, m.y, m.z, m.autocontinue, m.current,
+                                                         is_int=(t == "MISSION_ITEM_INT"))
+                        return None
+
+                    got = link.ask(sub, lambda: link.send(
+                        mavlink.MAVLink_mission_request_int_message(ts, tc, seq, mission_type)),
+                        item_of, self.retries + 1, self.per_try_s, self._count_retry)
                     if got is None:
                         raise MissionError(f"mission download timed out at item {seq} of {count}", timeout=True)
                     items[seq] = got
@@ -174,21 +165,18 @@ class MissionClient:
         ts, tc = self._target()
         texts, stop_texts = link.collect_texts()
         try:
+            def accepted(m):
+                if not self._for_us(m, link) or getattr(m, "mission_type", 0) != mission_type:
+                    return None
+                if m.type == ACCEPTED:
+                    return True
+                link.wait_for(lambda: bool(texts), 0.3)
+                raise MissionError("mission clear refused", m.type, _reason(texts))
+
             with link.subscribe({"MISSION_ACK"}, ts) as sub:
-                for _ in range(self.retries + 1):
-                    link.send(mavlink.MAVLink_mission_clear_all_message(ts, tc, mission_type))
-                    deadline = time.monotonic() + self.per_try_s
-                    while True:
-                        m = sub.get(deadline - time.monotonic())
-                        if m is None:
-                            link.check_alive()
-                            break
-                        if not self._for_us(m, link) or getattr(m, "mission_type", 0) != mission_type:
-                            continue
-                        if m.type == ACCEPTED:
-                            return
-                        link.wait_for(lambda: bool(texts), 0.3)
-                        raise MissionError("mission clear refused", m.type, _reason(texts))
+                if link.ask(sub, lambda: link.send(mavlink.MAVLink_mission_clear_all_message(ts, tc, mission_type)),
+                            accepted, self.retries + 1, self.per_try_s):
+                    return
         finally:
             stop_texts()
         raise MissionError("mission clear: no MISSION_ACK", timeout=True)
@@ -197,16 +185,9 @@ class MissionClient:
         link = self.link
         ts, tc = self._target()
         with link.subscribe({"MISSION_CURRENT"}, ts) as sub:
-            for _ in range(self.retries + 1):
-                link.send(mavlink.MAVLink_mission_set_current_message(ts, tc, seq))
-                deadline = time.monotonic() + self.per_try_s
-                while True:
-                    m = sub.get(deadline - time.monotonic())
-                    if m is None:
-                        link.check_alive()
-                        break
-                    if m.seq == seq:
-                        return seq
+            if link.ask(sub, lambda: link.send(mavlink.MAVLink_mission_set_current_message(ts, tc, seq)),
+                        lambda m: True if m.seq == seq else None, self.retries + 1, self.per_try_s):
+                return seq
         raise MissionError(f"mission set current {seq}: MISSION_CURRENT never showed it", timeout=True)
 
 

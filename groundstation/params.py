@@ -110,24 +110,20 @@ class ParamClient:
         link = self.link
         texts, stop_texts = link.collect_texts()
         try:
+            def value_of(m):
+                if _name(m.param_id) != name:
+                    return None
+                if m.get_type() == "PARAM_ERROR":
+                    link.wait_for(lambda: bool(texts), 0.2)  # the reason follows as STATUSTEXT
+                    raise ParamError(f"{name}: PARAM_ERROR {_error_name(m.error)}", _reason(texts, name))
+                return self.decode(m)
+
             with link.subscribe({"PARAM_VALUE", "PARAM_ERROR"}, ts) as sub:
-                for _ in range(self.retries + 1):
-                    link.send(mavlink.MAVLink_param_request_read_message(ts, tc, _pid(name), -1))
-                    deadline = time.monotonic() + self.per_try_s
-                    while True:
-                        m = sub.get(deadline - time.monotonic())
-                        if m is None:
-                            link.check_alive()
-                            break
-                        if _name(m.param_id) != name:
-                            continue
-                        if m.get_type() == "PARAM_ERROR":
-                            link.wait_for(lambda: bool(texts), 0.2)  # the reason follows as STATUSTEXT
-                            raise ParamError(f"{name}: PARAM_ERROR {_error_name(m.error)}",
-                                             _reason(texts, name))
-                        return self.decode(m)
-                    if any(name in t.text for t in texts):
-                        break  # the vehicle said why it does not answer
+                p = link.ask(sub, lambda: link.send(mavlink.MAVLink_param_request_read_message(ts, tc, _pid(name), -1)),
+                             value_of, self.retries + 1, self.per_try_s,
+                             lambda: any(name in t.text for t in texts))  # the vehicle said why it does not answer
+                if p is not None:
+                    return p
         finally:
             stop_texts()
         reason = _reason(texts, name)
@@ -200,26 +196,18 @@ class ParamClient:
         texts, stop_texts = link.collect_texts()
         echo = None
         try:
+            def echo_of(m):
+                if _name(m.param_id) != name:
+                    return None
+                if m.get_type() == "PARAM_ERROR":
+                    link.wait_for(lambda: bool(texts), 0.2)
+                    raise ParamError(f"set {name} refused: PARAM_ERROR {_error_name(m.error)}", _reason(texts, name))
+                return self.decode(m)
+
             with link.subscribe({"PARAM_VALUE", "PARAM_ERROR"}, ts) as sub:
-                for _ in range(self.retries + 1):
-                    link.send(_RawParamSet(ts, tc, _pid(name), raw4, ptype))
-                    deadline = time.monotonic() + self.per_try_s
-                    while echo is None:
-                        m = sub.get(deadline - time.monotonic())
-                        if m is None:
-                            link.check_alive()
-                            break
-                        if _name(m.param_id) != name:
-                            continue
-                        if m.get_type() == "PARAM_ERROR":
-                            link.wait_for(lambda: bool(texts), 0.2)
-                            raise ParamError(f"set {name} refused: PARAM_ERROR {_error_name(m.error)}",
-                                             _reason(texts, name))
-                        echo = self.decode(m)
-                    if echo is not None:
-                        break
-                    if any(name in t.text for t in texts):
-                        break  # refused without an echo (e.g. unknown name): no point retrying
+                # Refused without an echo (e.g. an unknown name) and said so: no point retrying.
+                echo = link.ask(sub, lambda: link.send(_RawParamSet(ts, tc, _pid(name), raw4, ptype)), echo_of,
+                                self.retries + 1, self.per_try_s, lambda: any(name in t.text for t in texts))
                 if echo is not None and not paramfile.same_value(echo.value, v, echo.ptype):
                     link.wait_for(lambda: bool(texts), 0.3)
         finally:
