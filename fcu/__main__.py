@@ -1,4 +1,4 @@
-"""fcu process entry: `python -m fcu` (or `fcuemu fcu`). Argument parsing only."""
+"""fcu process entry: `python -m fcuemu.fcu` (or `fcuemu fcu`). Argument parsing only."""
 
 from __future__ import annotations
 
@@ -60,7 +60,7 @@ def run(args) -> int:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m fcu", description="fcuemu firmware process")
+    p = argparse.ArgumentParser(prog="python -m fcuemu.fcu", description="fcuemu firmware process")
     add_arguments(p)
     return run(p.parse_args(argv))
 

@@ -32,13 +32,13 @@ from .mavlink.dialect import mavlink
 from .mavlink.endpoint import Endpoint
 from .mavlink.linkemu import LinkConfig
 from .mavlink.hil import battery_from_hil, gps_from_hil, sensor_from_fields, sensor_from_hil
-from iolib.transport import TransportError
+from fcuemu.iolib.transport import TransportError
 from .mavlink.commands import SIM_COMMANDS
 from .mavlink.vehicle import VehicleInterface
 from .params import ParamError, ParamRegistry
 
-from iolib.fast import Decoder, Encoder
-from iolib.spin import SpinGovernor
+from fcuemu.iolib.fast import Decoder, Encoder
+from fcuemu.iolib.spin import SpinGovernor
 from .scheduler import Scheduler
 
 EXIT_PEER_LOST = 3
@@ -156,7 +156,7 @@ class FcuProcess:
         self.vehicle.add_tasks(self.sched)
         self.steplog = None
         if self.log_dir:
-            from iolib.steplog import StepLog
+            from fcuemu.iolib.steplog import StepLog
 
             self.steplog = StepLog(os.path.join(self.log_dir, "fcu_steps.bin"), self.fw.LOG_COLUMNS,
                                    {"sysid": self.sysid, "airframe": args.airframe_name})

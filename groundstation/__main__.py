@@ -1,4 +1,4 @@
-"""`python -m groundstation` = `gcs`."""
+"""`python -m fcuemu.groundstation` = `gcs`."""
 
 import sys
 

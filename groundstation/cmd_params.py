@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 
-from iolib.files import atomic_write
+from fcuemu.iolib.files import atomic_write
 
 from . import paramfile
 from .params import ParamError

@@ -33,7 +33,7 @@ import types
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from iolib.signing import check_signature_keeping_streams
+from fcuemu.iolib.signing import check_signature_keeping_streams
 
 from .linkstats import ClockRate, RateMeter, RttMeter, SeqTracker
 from .state import VehicleState

@@ -22,7 +22,7 @@ import math
 import os
 from dataclasses import dataclass, field, replace
 
-from iolib.files import atomic_write
+from fcuemu.iolib.files import atomic_write
 
 NAN = float("nan")
 

@@ -13,9 +13,9 @@ from __future__ import annotations
 import hashlib
 import os
 
-from iolib.files import atomic_write
-from iolib.signing import KEY_LEN, key_from_text as shared_key_from_text
-from iolib.signing import key_from_passphrase  # noqa: F401  (gcs signing --passphrase)
+from fcuemu.iolib.files import atomic_write
+from fcuemu.iolib.signing import KEY_LEN, key_from_text as shared_key_from_text
+from fcuemu.iolib.signing import key_from_passphrase  # noqa: F401  (gcs signing --passphrase)
 
 
 

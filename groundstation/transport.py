@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import os
 
-from iolib.transport import TransportError, open_transport as _open_iolib, parse_url as _parse_iolib
+from fcuemu.iolib.transport import TransportError, open_transport as _open_iolib, parse_url as _parse_iolib
 
 DEFAULT_BAUD = 57600
 _MAVUTIL_SCHEMES = ("udpbcast", "mcast", "ws", "wss", "wsserver", "uds", "unix")

@@ -1,4 +1,4 @@
-"""sim process entry: `python -m sim` (or `fcuemu sim`). Argument parsing and wiring only."""
+"""sim process entry: `python -m fcuemu.sim` (or `fcuemu sim`). Argument parsing and wiring only."""
 
 from __future__ import annotations
 
@@ -79,7 +79,7 @@ def _interrupt(*_):
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m sim", description="fcuemu physics process")
+    p = argparse.ArgumentParser(prog="python -m fcuemu.sim", description="fcuemu physics process")
     add_arguments(p)
     args = p.parse_args(argv)
     return run(args)
@@ -90,7 +90,7 @@ def run(args) -> int:
     from .airframe import load_airframe
     from .link import SimLink, STATE_LOG_COLUMNS
     from .plant import Plant, PlantConfig
-    from iolib.steplog import StepLog
+    from fcuemu.iolib.steplog import StepLog
 
     lat, lon, alt = _floats(args.home, 3, "home")
     wind = _floats(args.wind, 3, "wind")

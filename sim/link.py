@@ -39,9 +39,9 @@ import time
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from iolib.fast import Decoder, Encoder
-from iolib.spin import SpinGovernor
-from iolib.transport import UdpIn, open_transport
+from fcuemu.iolib.fast import Decoder, Encoder
+from fcuemu.iolib.spin import SpinGovernor
+from fcuemu.iolib.transport import UdpIn, open_transport
 
 SIM_CONTROL_CMD = 31010  # MAV_CMD_USER_1: time control
 SIM_DISTURB_CMD = 31011  # MAV_CMD_USER_2: wind / faults (scenarios)

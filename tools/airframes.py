@@ -13,9 +13,9 @@ from __future__ import annotations
 
 import math
 
-from fcu.control.airframe_gains import airframe_params_from
-from sim.airframe import Airframe, load_airframe
-from sim.plant import PlantConfig
+from fcuemu.fcu.control.airframe_gains import airframe_params_from
+from fcuemu.sim.airframe import Airframe, load_airframe
+from fcuemu.sim.plant import PlantConfig
 
 
 def fcu_defaults(airframe: str | Airframe, plant_config: PlantConfig | None = None) -> dict:

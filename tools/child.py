@@ -1,4 +1,4 @@
-"""`python -m tools.child PROGRAM ARGS...`: run a process entry so that it dies with its launcher.
+"""`python -m fcuemu.tools.child PROGRAM ARGS...`: run a process entry so that it dies with its launcher.
 
 The launcher passes FCUEMU_PARENT_PID; we arm PR_SET_PDEATHSIG (Linux) before the
 program starts, and exit at once if the launcher is already gone. PROGRAM is
@@ -29,15 +29,15 @@ def die_with_parent() -> None:
 def main() -> int:
     die_with_parent()
     if len(sys.argv) < 2:
-        print("usage: python -m tools.child sim|fcu|vserial ARGS...", file=sys.stderr)
+        print("usage: python -m fcuemu.tools.child sim|fcu|vserial ARGS...", file=sys.stderr)
         return 2
     program, argv = sys.argv[1], sys.argv[2:]
     if program == "sim":
-        from sim.__main__ import main as entry
+        from fcuemu.sim.__main__ import main as entry
     elif program == "fcu":
-        from fcu.__main__ import main as entry
+        from fcuemu.fcu.__main__ import main as entry
     elif program == "vserial":
-        from tools.vserial import main as entry
+        from fcuemu.tools.vserial import main as entry
     else:
         print(f"tools.child: unknown program {program!r}", file=sys.stderr)
         return 2

@@ -14,16 +14,16 @@ import sys
 
 # name -> (module, one-line help)
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
-    "sitl": ("tools.sitl", "run a simulated vehicle (sim + fcu processes) ready for mavsdk and gcs"),
-    "fcu": ("tools.fcu_cmd", "run the firmware process alone"),
-    "sim": ("tools.sim_cmd", "run the physics process alone"),
-    "vserial": ("tools.vserial", "create a virtual null-modem pair of serial ports (ptys)"),
-    "replay": ("tools.replay", "open-loop replay of rotor speeds through the plant"),
-    "pil": ("tools.pil.cli", "PIL-style lockstep verification: MIL against the fcu process"),
-    "analyze": ("tools.analyze.cli", "step, linear and open-loop response studies"),
-    "tune": ("tools.tune", "automatic gain tuning on simulated responses"),
-    "campaign": ("tools.campaign.cli", "many lockstep runs across cores or a Ray cluster"),
-    "bench": ("tools.bench.cli", "measure speed and write BENCHMARKS.md"),
+    "sitl": ("fcuemu.tools.sitl", "run a simulated vehicle (sim + fcu processes) ready for mavsdk and gcs"),
+    "fcu": ("fcuemu.tools.fcu_cmd", "run the firmware process alone"),
+    "sim": ("fcuemu.tools.sim_cmd", "run the physics process alone"),
+    "vserial": ("fcuemu.tools.vserial", "create a virtual null-modem pair of serial ports (ptys)"),
+    "replay": ("fcuemu.tools.replay", "open-loop replay of rotor speeds through the plant"),
+    "pil": ("fcuemu.tools.pil.cli", "PIL-style lockstep verification: MIL against the fcu process"),
+    "analyze": ("fcuemu.tools.analyze.cli", "step, linear and open-loop response studies"),
+    "tune": ("fcuemu.tools.tune", "automatic gain tuning on simulated responses"),
+    "campaign": ("fcuemu.tools.campaign.cli", "many lockstep runs across cores or a Ray cluster"),
+    "bench": ("fcuemu.tools.bench.cli", "measure speed and write BENCHMARKS.md"),
 }
 
 

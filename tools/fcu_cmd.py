@@ -11,8 +11,8 @@ import json
 import os
 import tempfile
 
-from fcu.__main__ import add_arguments as _fcu_arguments
-from fcu.__main__ import run as _fcu_run
+from fcuemu.fcu.__main__ import add_arguments as _fcu_arguments
+from fcuemu.fcu.__main__ import run as _fcu_run
 
 
 def add_arguments(p) -> None:

@@ -49,9 +49,6 @@ def child_env() -> dict:
     env = dict(os.environ)
     env["FCUEMU_PARENT_PID"] = str(os.getpid())
     env["PYTHONUNBUFFERED"] = "1"
-    # The children import the same packages as we do, from wherever we were imported.
-    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
     return env
 
 

@@ -22,14 +22,14 @@ from types import SimpleNamespace
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from fcu.core import Firmware
-from fcu.mavlink import commands as fcu_commands
-from fcu.mavlink.hil import battery_from_hil, gps_from_hil, sensor_from_hil
-from fcu.params import ParamRegistry
-from fcu.scheduler import Scheduler
-from sim.airframe import Airframe, load_airframe
-from sim.link import STATE_LOG_COLUMNS, battery_fields, hil_gps_fields, hil_sensor_fields
-from sim.plant import Plant, PlantConfig
+from fcuemu.fcu.core import Firmware
+from fcuemu.fcu.mavlink import commands as fcu_commands
+from fcuemu.fcu.mavlink.hil import battery_from_hil, gps_from_hil, sensor_from_hil
+from fcuemu.fcu.params import ParamRegistry
+from fcuemu.fcu.scheduler import Scheduler
+from fcuemu.sim.airframe import Airframe, load_airframe
+from fcuemu.sim.link import STATE_LOG_COLUMNS, battery_fields, hil_gps_fields, hil_sensor_fields
+from fcuemu.sim.plant import Plant, PlantConfig
 
 from .airframes import fcu_defaults
 from .vehicle_spec import DEFAULT_HOME

@@ -85,9 +85,9 @@ def read_inputs(path: str) -> list[tuple[float, tuple[float, float, float, float
 
 def replay(airframe, rows, ground: bool = False, physics_dt_us: int = 4000) -> list[tuple]:
     """Output rows (OUTPUT_COLUMNS) for input rows [(t_s, w)]; pure apart from the plant it builds."""
-    from sim.dynamics import euler_from_quat, rest_state
-    from sim.motors import clamp_speed_commands
-    from sim.plant import Plant, PlantConfig
+    from fcuemu.sim.dynamics import euler_from_quat, rest_state
+    from fcuemu.sim.motors import clamp_speed_commands
+    from fcuemu.sim.plant import Plant, PlantConfig
 
     plant = Plant(airframe, PlantConfig(noise=False, ground=ground, physics_dt_us=physics_dt_us))
     w0 = clamp_speed_commands(rows[0][1], airframe.omega_max_rad_s)
@@ -116,7 +116,7 @@ def write_outputs(path: str, out_rows) -> None:
 
 def run(args) -> int:
     try:
-        from sim.airframe import AirframeError, load_airframe
+        from fcuemu.sim.airframe import AirframeError, load_airframe
 
         if args.physics_dt_us <= 0:
             raise ReplayError(f"--physics-dt-us must be a positive number of microseconds (got {args.physics_dt_us})")

@@ -1,3 +1,3 @@
 """`fcuemu sim`: run the physics process alone, for custom wiring."""
 
-from sim.__main__ import add_arguments, run  # noqa: F401
+from fcuemu.sim.__main__ import add_arguments, run  # noqa: F401

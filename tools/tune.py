@@ -89,7 +89,7 @@ class Tuner:
 
     def __init__(self, cfg, names: tuple, objective: str = "itae", max_overshoot: float | None = None,
                  min_phase_margin: float | None = None, base_params: dict | None = None):
-        from fcu.params.registry import all_definitions
+        from fcuemu.fcu.params.registry import all_definitions
 
         from .analyze.experiments import StepExperiment
 
@@ -121,7 +121,7 @@ class Tuner:
         return out
 
     def to_values(self, z) -> dict:
-        from fcu.params.registry import to_float32
+        from fcuemu.fcu.params.registry import to_float32
 
         out = {}
         for n, zi, (lo, hi) in zip(self.names, z, self.bounds()):
@@ -202,7 +202,7 @@ def param_file(values: dict, controller: str) -> dict:
     from .analyze.experiments import controller_params
 
     out = {k: v for k, v in controller_params(controller).items() if k != "ATT_CTRL_MODE" or v != 0}
-    from fcu.params.registry import all_definitions
+    from fcuemu.fcu.params.registry import all_definitions
 
     defs = all_definitions()
     out = {k: v for k, v in out.items() if defs[k].min <= v <= defs[k].max}  # the fcu refuses the rest

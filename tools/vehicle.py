@@ -56,7 +56,7 @@ def local_ned_target_args(time_boot_ms, sysid, pos_ned_m, vel_ned_m_s, yaw_rad) 
 
 def attitude_target_args(time_boot_ms, sysid, roll_rad, pitch_rad, yaw_rad, thrust) -> tuple:
     """SET_ATTITUDE_TARGET arguments: an attitude (no body rates) and thrust (NaN = hover thrust)."""
-    from fcu.control.attitude import euler_to_quat
+    from fcuemu.fcu.control.attitude import euler_to_quat
 
     mask = 1 | 2 | 4  # ignore the body rates
     if math.isnan(thrust):
@@ -98,7 +98,7 @@ class SimVehicle:
             self.conn = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=CLIENT_SYSID,
                                                    source_component=CLIENT_COMPID, dialect="common")
             if self.spec.signing_key:  # a signing vehicle answers only signed commands (pymavlink signs)
-                from fcu.mavlink.signing import key_from_text
+                from fcuemu.fcu.mavlink.signing import key_from_text
 
                 self.conn.setup_signing(key_from_text(self.spec.signing_key), sign_outgoing=True,
                                         allow_unsigned_callback=lambda mav, msg_id: True)

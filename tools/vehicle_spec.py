@@ -64,7 +64,7 @@ def fcu_defaults_file(spec: VehicleSpec, directory: str) -> str:
 
 
 def _py(program: str) -> list[str]:
-    return [sys.executable, "-m", "tools.child", program]
+    return [sys.executable, "-m", "fcuemu.tools.child", program]
 
 
 def sim_argv(spec: VehicleSpec, hil: str | None) -> list[str]:

@@ -4,7 +4,7 @@ from the plant's numbers, and gain overrides where the defaults do not fit.
 The fcu never imports sim; the launcher (tools/) reads the airframe file and calls
 ``model_params(...)`` with plain numbers, then applies ``GAIN_OVERRIDES.get(name, {})``::
 
-    from fcu.control.airframe_gains import airframe_params
+    from fcuemu.fcu.control.airframe_gains import airframe_params
     params.set_defaults(airframe_params("seed003", mass_kg=..., ...))
 
 or, with the plant's ``sim.airframe.Airframe`` object ``af`` at hand (duck-typed, no import)::

@@ -1,4 +1,4 @@
-"""Per-step cost of the control chain: ``python -m fcu.control.bench [--n N] [--mode M]``.
+"""Per-step cost of the control chain: ``python -m fcuemu.fcu.control.bench [--n N] [--mode M]``.
 
 Times each stage (position, attitude + rate, mixer) on a representative flying state
 (tilted, moving, non-zero errors, mixer not saturated and saturated), best of 5 runs of

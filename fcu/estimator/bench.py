@@ -1,4 +1,4 @@
-"""Cost of the estimator per IMU step: python -m fcu.estimator.bench [--seconds S] [--repeat N]
+"""Cost of the estimator per IMU step: python -m fcuemu.fcu.estimator.bench [--seconds S] [--repeat N]
 
 Feeds pre-built samples at the sim's rates (IMU 250 Hz, mag 100 Hz, baro 50 Hz, GPS 10 Hz) of
 a vehicle hovering and rocking gently, after convergence, and reports microseconds per step:
@@ -12,8 +12,8 @@ import math
 import random
 import time
 
-from fcu.estimator import Estimator
-from fcu.topics import ACCEL_BITS, BARO_BITS, GYRO_BITS, MAG_BITS, GpsSample, SensorSample
+from fcuemu.fcu.estimator import Estimator
+from fcuemu.fcu.topics import ACCEL_BITS, BARO_BITS, GYRO_BITS, MAG_BITS, GpsSample, SensorSample
 
 G = 9.80665
 DT_US = 4000

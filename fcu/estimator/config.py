@@ -50,7 +50,7 @@ class EstimatorConfig:
     @classmethod
     def default(cls) -> "EstimatorConfig":
         """The parameter defaults as the registry stores them (float32), without a registry."""
-        from fcu.params.registry import all_definitions
+        from fcuemu.fcu.params.registry import all_definitions
 
         return cls.from_params({name: d.check(d.default) for name, d in all_definitions().items()})
 

@@ -14,7 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from math import asin, atan2
 
-from fcu.topics import BARO_BITS, MAG_BITS, RESET_BIT, Estimate, GpsSample, SensorSample, Vec3
+from fcuemu.fcu.topics import BARO_BITS, MAG_BITS, RESET_BIT, Estimate, GpsSample, SensorSample, Vec3
 
 from .attitude import G, AttitudeFilter
 from .config import EstimatorConfig

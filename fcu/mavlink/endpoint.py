@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 from .dialect import mavlink
 from .linkemu import parse_link_spec, split_url
-from iolib.transport import open_transport
+from fcuemu.iolib.transport import open_transport
 
 
 

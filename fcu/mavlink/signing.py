@@ -40,8 +40,8 @@ import sys
 import time
 import types
 
-from iolib.files import atomic_write
-from iolib.signing import KEY_LEN, check_signature_keeping_streams, key_from_text as shared_key_from_text
+from fcuemu.iolib.files import atomic_write
+from fcuemu.iolib.signing import KEY_LEN, check_signature_keeping_streams, key_from_text as shared_key_from_text
 
 from .dialect import mavlink as m
 

@@ -19,7 +19,7 @@ import struct
 from dataclasses import dataclass
 from typing import Callable, Iterable
 
-from iolib.files import atomic_write
+from fcuemu.iolib.files import atomic_write
 
 INT32 = "INT32"
 REAL32 = "REAL32"

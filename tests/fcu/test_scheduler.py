@@ -4,7 +4,7 @@ import time
 
 import pytest
 
-from fcu.scheduler import Scheduler
+from fcuemu.fcu.scheduler import Scheduler
 
 
 def test_tasks_run_in_table_order_at_their_rates():

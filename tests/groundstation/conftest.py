@@ -195,7 +195,7 @@ def fake_vehicle():
 @pytest.fixture
 def gcs_link(fake_vehicle):
     """(fake vehicle, groundstation Link connected to it)."""
-    from groundstation.link import Link
+    from fcuemu.groundstation.link import Link
 
     links = []
 

@@ -5,7 +5,7 @@ import re
 
 import pytest
 
-from groundstation import cli
+from fcuemu.groundstation import cli
 
 README = os.path.join(os.path.dirname(__file__), "..", "..", "groundstation", "README.md")
 
@@ -52,7 +52,7 @@ def test_gcs_readme_documents_every_exit_code_and_command():
     ("udpbcast:255.255.255.255:14550", "mavutil"),
 ])
 def test_gcs_connection_urls(url, kind):
-    from groundstation.transport import parse_url
+    from fcuemu.groundstation.transport import parse_url
 
     assert parse_url(url)[0] == kind
     if kind == "serial":
@@ -61,7 +61,7 @@ def test_gcs_connection_urls(url, kind):
 
 
 def test_gcs_bad_url_is_a_clear_error():
-    from groundstation.transport import TransportError, parse_url
+    from fcuemu.groundstation.transport import TransportError, parse_url
 
     with pytest.raises(TransportError, match="unsupported connection"):
         parse_url("http://example.com")

@@ -2,7 +2,7 @@
 
 import pytest
 
-from groundstation import modes
+from fcuemu.groundstation import modes
 
 # The contract's table (shared/reference/mavsdk-contract.md).
 CONTRACT = {

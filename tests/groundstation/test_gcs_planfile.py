@@ -6,8 +6,8 @@ import os
 
 import pytest
 
-from groundstation import planfile
-from groundstation.planfile import Mission, MissionItem, PlanError
+from fcuemu.groundstation import planfile
+from fcuemu.groundstation.planfile import Mission, MissionItem, PlanError
 
 DATA = os.path.join(os.path.dirname(__file__), "data")
 PLAN = os.path.join(DATA, "square.plan")

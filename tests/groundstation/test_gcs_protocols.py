@@ -6,11 +6,11 @@ import time
 
 import pytest
 
-from groundstation import link as link_mod
-from groundstation.commands import CommandClient
-from groundstation.mission import MissionClient, MissionError
-from groundstation.params import ParamClient, ParamError
-from groundstation.planfile import MissionItem
+from fcuemu.groundstation import link as link_mod
+from fcuemu.groundstation.commands import CommandClient
+from fcuemu.groundstation.mission import MissionClient, MissionError
+from fcuemu.groundstation.params import ParamClient, ParamError
+from fcuemu.groundstation.planfile import MissionItem
 from pymavlink.dialects.v20 import common as m
 
 ITEMS = [MissionItem(22, 3, 0, 0, 0, math.nan, 47.397742, 8.545594, 5),

@@ -8,8 +8,8 @@ import stat
 import pytest
 from pymavlink.dialects.v20 import common as m
 
-from groundstation import cli, dashboard, signing
-from groundstation.link import Link, signing_timestamp_now
+from fcuemu.groundstation import cli, dashboard, signing
+from fcuemu.groundstation.link import Link, signing_timestamp_now
 
 KEY = bytes(range(32))
 

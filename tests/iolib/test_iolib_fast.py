@@ -6,7 +6,7 @@ import random
 import pytest
 from pymavlink.dialects.v20 import common as m
 
-from iolib.fast import Decoder, Encoder
+from fcuemu.iolib.fast import Decoder, Encoder
 
 HOT = [m.MAVLink_hil_sensor_message, m.MAVLink_hil_actuator_controls_message]
 

@@ -7,8 +7,8 @@ import time
 
 import pytest
 
-from iolib import spin
-from iolib.spin import SpinGovernor
+from fcuemu.iolib import spin
+from fcuemu.iolib.spin import SpinGovernor
 
 pytestmark = pytest.mark.skipif(not os.path.exists("/proc/self/schedstat"), reason="needs Linux schedstat")
 

@@ -5,8 +5,8 @@ import time
 
 import pytest
 
-from iolib.files import atomic_write
-from iolib.transport import TcpClient, TransportError, UdpIn, open_transport, parse_url
+from fcuemu.iolib.files import atomic_write
+from fcuemu.iolib.transport import TcpClient, TransportError, UdpIn, open_transport, parse_url
 
 
 @pytest.mark.parametrize("url,expected", [

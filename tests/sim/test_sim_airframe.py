@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from sim.airframe import AIRFRAME_DIR, PX4_LAYOUT, AirframeError, list_airframes, load_airframe
+from fcuemu.sim.airframe import AIRFRAME_DIR, PX4_LAYOUT, AirframeError, list_airframes, load_airframe
 
 STOCK = ["luukkonen", "seed000", "seed001", "seed003"]
 SOURCE_RE = re.compile(r"^(seed 00[0-3]\b|assumed: \S|PX4 \S)")

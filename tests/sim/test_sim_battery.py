@@ -4,10 +4,10 @@ import dataclasses
 
 import pytest
 
-from sim.airframe import BatteryParams, load_airframe
-from sim.battery import Battery, open_circuit_voltage, terminal
-from sim.dynamics import rest_state
-from sim.plant import Plant, PlantConfig
+from fcuemu.sim.airframe import BatteryParams, load_airframe
+from fcuemu.sim.battery import Battery, open_circuit_voltage, terminal
+from fcuemu.sim.dynamics import rest_state
+from fcuemu.sim.plant import Plant, PlantConfig
 
 
 def test_open_circuit_curve():

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from sim.airframe import Effects, load_airframe
-from sim.dynamics import (P, Q, R, VX, VY, VZ, Model, derivatives, euler_from_quat, quat_from_euler,
+from fcuemu.sim.airframe import Effects, load_airframe
+from fcuemu.sim.dynamics import (P, Q, R, VX, VY, VZ, Model, derivatives, euler_from_quat, quat_from_euler,
                           rest_state, specific_force_frd)
-from sim.plant import Plant, PlantConfig
+from fcuemu.sim.plant import Plant, PlantConfig
 
 STOCK = ["luukkonen", "seed000", "seed001", "seed003"]
 G = 9.80665
@@ -179,7 +179,7 @@ def world_angular_momentum(af, x):
     i = af.inertia_kg_m2
     h_z = af.rotor_inertia_kg_m2 * sum(-r.spin * w for r, w in zip(af.rotors, x[13:17]))
     lb = (i[0] * x[P], i[1] * x[Q], i[2] * x[R] + h_z)
-    from sim.dynamics import body_to_world
+    from fcuemu.sim.dynamics import body_to_world
     return body_to_world(qw, qx, qy, qz, *lb)
 
 

@@ -5,11 +5,11 @@ import math
 
 import pytest
 
-from sim.airframe import load_airframe
-from sim.dynamics import P, PZ, Q, R, VX, VY, VZ, euler_from_quat, quat_from_euler, rest_state
-from sim.environment import Wind, ground_contact, isa_altitude_m, isa_pressure_pa, isa_temperature_c
-from sim.plant import Plant, PlantConfig
-from sim.rng import NormalStream
+from fcuemu.sim.airframe import load_airframe
+from fcuemu.sim.dynamics import P, PZ, Q, R, VX, VY, VZ, euler_from_quat, quat_from_euler, rest_state
+from fcuemu.sim.environment import Wind, ground_contact, isa_altitude_m, isa_pressure_pa, isa_temperature_c
+from fcuemu.sim.plant import Plant, PlantConfig
+from fcuemu.sim.rng import NormalStream
 
 G = 9.80665
 

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from sim.airframe import AirframeError, load_airframe, parse_airframe
-from sim.dynamics import P, Q, R, W1, rest_state
-from sim.motors import DcMotorParams, dc_derivatives, dc_step
-from sim.plant import Plant, PlantConfig
+from fcuemu.sim.airframe import AirframeError, load_airframe, parse_airframe
+from fcuemu.sim.dynamics import P, Q, R, W1, rest_state
+from fcuemu.sim.motors import DcMotorParams, dc_derivatives, dc_step
+from fcuemu.sim.plant import Plant, PlantConfig
 
 
 def _dc_airframe(name="seed001"):

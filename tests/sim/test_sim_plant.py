@@ -5,9 +5,9 @@ import math
 
 import pytest
 
-from sim.airframe import load_airframe
-from sim.dynamics import N_STATE, P, Q, R, W1, rest_state
-from sim.plant import FAULTS, Plant, PlantConfig
+from fcuemu.sim.airframe import load_airframe
+from fcuemu.sim.dynamics import N_STATE, P, Q, R, W1, rest_state
+from fcuemu.sim.plant import FAULTS, Plant, PlantConfig
 
 
 def test_api_shape():

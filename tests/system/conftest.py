@@ -6,8 +6,8 @@ import contextlib
 
 import pytest
 
-from tools.launcher import ProcessGroup
-from tools.vehicle_spec import VehicleSpec, start_vehicle
+from fcuemu.tools.launcher import ProcessGroup
+from fcuemu.tools.vehicle_spec import VehicleSpec, start_vehicle
 
 
 @contextlib.contextmanager

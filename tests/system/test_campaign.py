@@ -42,7 +42,7 @@ class Campaign:
         os.makedirs(tmp, exist_ok=True)
         env = dict(os.environ, FCUEMU_CAMPAIGN_TAG=self.tag, PYTHONUNBUFFERED="1", TMPDIR=tmp)
         self.t0 = time.monotonic()
-        self.proc = subprocess.Popen([sys.executable, "-m", "tools.cli", "campaign", *args], cwd=ROOT, env=env,
+        self.proc = subprocess.Popen([sys.executable, "-m", "fcuemu.tools.cli", "campaign", *args], cwd=ROOT, env=env,
                                      stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                      start_new_session=True)  # its own group: a Ctrl-C goes to all of it
 
@@ -79,7 +79,7 @@ class Campaign:
         ps = subprocess.run(["ps", "-eo", "pid=,args="], capture_output=True, text=True, check=True).stdout
         ours = {pid for pid, _, _ in self.processes()}
         return [line.strip() for line in ps.splitlines()
-                if "tools.child" in line and int(line.split()[0]) in ours]
+                if "fcuemu.tools.child" in line and int(line.split()[0]) in ours]
 
     def wait_for(self, condition, timeout_s: float = 120.0, what: str = ""):
         deadline = time.monotonic() + timeout_s

@@ -15,7 +15,7 @@ import subprocess
 import sys
 import time
 
-from groundstation import planfile
+from fcuemu.groundstation import planfile
 
 DATA = os.path.join(os.path.dirname(__file__), "..", "groundstation", "data")
 PLAN = os.path.join(DATA, "square.plan")
@@ -33,7 +33,7 @@ def gcs(url: str, *args, tmp, timeout: float = 60.0, json_doc: bool = False, sys
     env["GCS_HISTORY"] = str(tmp / "history")
     env.pop("GCS_CONNECT", None)
     env.pop("GCS_SYSID", None)
-    argv = [sys.executable, "-m", "groundstation", "--connect", url, "--connect-timeout", "15"]
+    argv = [sys.executable, "-m", "fcuemu.groundstation", "--connect", url, "--connect-timeout", "15"]
     if json_doc:
         argv.append("--json")
     if sysid is not None:
@@ -66,12 +66,12 @@ def test_gcs_no_vehicle_exits_2_with_a_clear_message(tmp_path):
     try:
         url = f"udpout:127.0.0.1:{silent.getsockname()[1]}"
         env_tmp = tmp_path
-        p = subprocess.run([sys.executable, "-m", "groundstation", "--connect", url, "--connect-timeout", "1",
+        p = subprocess.run([sys.executable, "-m", "fcuemu.groundstation", "--connect", url, "--connect-timeout", "1",
                             "status"], capture_output=True, text=True, timeout=30,
                            env={**os.environ, "GCS_LOG_DIR": str(env_tmp / "logs")})
         assert p.returncode == 2, p.stderr
         assert "no vehicle heard" in p.stderr and url in p.stderr
-        p = subprocess.run([sys.executable, "-m", "groundstation", "--json", "--connect", url, "--connect-timeout",
+        p = subprocess.run([sys.executable, "-m", "fcuemu.groundstation", "--json", "--connect", url, "--connect-timeout",
                             "0.5", "arm"], capture_output=True, text=True, timeout=30,
                            env={**os.environ, "GCS_LOG_DIR": str(env_tmp / "logs")})
         doc = json.loads(p.stdout)
@@ -81,7 +81,7 @@ def test_gcs_no_vehicle_exits_2_with_a_clear_message(tmp_path):
 
 
 def test_gcs_usage_error_exits_64(tmp_path):
-    p = subprocess.run([sys.executable, "-m", "groundstation", "takeoff", "high"], capture_output=True, text=True,
+    p = subprocess.run([sys.executable, "-m", "fcuemu.groundstation", "takeoff", "high"], capture_output=True, text=True,
                        timeout=30)
     assert p.returncode == 64 and "invalid float value" in p.stderr
 

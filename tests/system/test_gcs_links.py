@@ -4,12 +4,12 @@ import os
 import subprocess
 import sys
 
-from tools.launcher import ProcessGroup
+from fcuemu.tools.launcher import ProcessGroup
 
 
 def run(url, *args, tmp):
     env = dict(os.environ, GCS_LOG_DIR=str(tmp / "logs"))
-    return subprocess.run([sys.executable, "-m", "groundstation", "--connect", url, "--connect-timeout", "15",
+    return subprocess.run([sys.executable, "-m", "fcuemu.groundstation", "--connect", url, "--connect-timeout", "15",
                            "--json", *args], capture_output=True, text=True, timeout=60, env=env)
 
 
@@ -22,7 +22,7 @@ def test_gcs_over_tcp(vehicle_factory, tmp_path):
 
 def test_gcs_over_a_serial_line_with_baud(vehicle_factory, tmp_path):
     with ProcessGroup() as g:
-        g.spawn("vserial", [sys.executable, "-m", "tools.child", "vserial", "--baud", "115200", "--rate-scale", "1"])
+        g.spawn("vserial", [sys.executable, "-m", "fcuemu.tools.child", "vserial", "--baud", "115200", "--rate-scale", "1"])
         pair = g.wait_ready("vserial", 20)
         v = vehicle_factory(speed=1.0, mavlink=[f"serial:{pair['b']}:115200"])
         p = run(f"{pair['a']}:115200", "status", tmp=tmp_path)

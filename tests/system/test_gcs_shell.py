@@ -70,7 +70,7 @@ def test_gcs_shell_through_a_pty(vehicle_factory, tmp_path):
     v = vehicle_factory(speed=3.0)
     env = dict(os.environ, TERM="xterm", GCS_LOG_DIR=str(tmp_path / "logs"), GCS_HISTORY=str(tmp_path / "history"))
     env.pop("GCS_CONNECT", None)
-    t = Pty([sys.executable, "-m", "groundstation", "--connect", f"udpout:127.0.0.1:{v.link_port('extra0')}",
+    t = Pty([sys.executable, "-m", "fcuemu.groundstation", "--connect", f"udpout:127.0.0.1:{v.link_port('extra0')}",
              "shell"], env)
     try:
         t.expect(rb"gcs shell: vehicle %d" % v.sysid)

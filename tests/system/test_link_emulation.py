@@ -32,7 +32,7 @@ def gcs(url, *args, tmp, sysid, timeout=120.0):
     env.pop("GCS_CONNECT", None)
     env.pop("GCS_SIGNING_KEY", None)
     t0 = time.monotonic()
-    p = subprocess.run([sys.executable, "-m", "groundstation", "--connect", url, "--connect-timeout", "15",
+    p = subprocess.run([sys.executable, "-m", "fcuemu.groundstation", "--connect", url, "--connect-timeout", "15",
                         "--sysid", str(sysid), *args], capture_output=True, text=True, timeout=timeout, env=env)
     return p, time.monotonic() - t0
 
@@ -47,7 +47,7 @@ def write_mission(path, n):
 
 
 def _same_mission(a, b):
-    from groundstation import planfile
+    from fcuemu.groundstation import planfile
 
     ma, mb = planfile.load(str(a)), planfile.load(str(b))
     assert len(ma.items) == len(mb.items)

@@ -24,7 +24,7 @@ def gcs(url, *args, tmp, sysid, timeout=60.0):
     env = dict(os.environ, GCS_LOG_DIR=str(tmp / "logs"), GCS_SIGNING_KEY_FILE=str(tmp / "gcs.key"))
     for k in ("GCS_CONNECT", "GCS_SIGNING_KEY", "GCS_SYSID"):
         env.pop(k, None)
-    return subprocess.run([sys.executable, "-m", "groundstation", "--connect", url, "--connect-timeout", "15",
+    return subprocess.run([sys.executable, "-m", "fcuemu.groundstation", "--connect", url, "--connect-timeout", "15",
                            "--sysid", str(sysid), "--json", *args], capture_output=True, text=True, timeout=timeout,
                           env=env)
 

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from tools.scenario import load
-from tools.scenario.drivers import MilDriver, PilDriver
-from tools.scenario.runner import ScenarioRunner
+from fcuemu.tools.scenario import load
+from fcuemu.tools.scenario.drivers import MilDriver, PilDriver
+from fcuemu.tools.scenario.runner import ScenarioRunner
 
 
 def _short_hover(seed=7, duration_s=6.0):

@@ -8,8 +8,8 @@ import time
 
 import pytest
 
-from tools.launcher import ProcessGroup
-from tools.vehicle_spec import VehicleSpec, start_vehicle
+from fcuemu.tools.launcher import ProcessGroup
+from fcuemu.tools.vehicle_spec import VehicleSpec, start_vehicle
 
 
 def _start(peer_timeout_s=1.0):
@@ -70,10 +70,12 @@ def test_a_sim_taking_over_the_dead_sims_port_does_not_adopt_its_fcu():
         t0 = time.monotonic()
         os.kill(sim.pid, signal.SIGKILL)
         sim.proc.wait()
-        intruder = subprocess.Popen([sys.executable, "-m", "sim", "--instance", str(v.instance), "--pair-token", "7",
+        intruder = subprocess.Popen([sys.executable, "-m", "fcuemu.sim", "--instance", str(v.instance), "--pair-token", "7",
                                      "--connect-timeout", "10"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                     text=True, start_new_session=True)
-        assert "ready" in intruder.stdout.readline()  # bound to the dead sim's port
+        if "ready" not in intruder.stdout.readline():  # bound to the dead sim's port, or
+            # a sim of a test running beside this one took the port first: an intruder all the same.
+            assert intruder.wait(5) == 2 and "Address already in use" in intruder.stderr.read()
         rc = _wait_exit(fcu.proc, 5.0)
         assert rc == 3, f"fcu exit status {rc}: " + (_diagnose(fcu.proc) if rc is None else "")
         assert time.monotonic() - t0 < 2.5
@@ -100,7 +102,7 @@ def test_sim_exits_with_a_clear_message_when_the_fcu_is_killed():
 
 @pytest.mark.parametrize("victim", ["sim", "fcu"])
 def test_sitl_launcher_exits_nonzero_naming_the_dead_process(victim):
-    proc = subprocess.Popen([sys.executable, "-m", "tools.cli", "sitl", "--instance", "auto", "--speed", "1"],
+    proc = subprocess.Popen([sys.executable, "-m", "fcuemu.tools.cli", "sitl", "--instance", "auto", "--speed", "1"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     try:
         line = proc.stdout.readline()
@@ -122,7 +124,7 @@ def test_sitl_launcher_exits_nonzero_naming_the_dead_process(victim):
 
 
 def test_an_fcu_whose_simulator_never_answers_says_so_and_exits():
-    proc = subprocess.Popen([sys.executable, "-m", "fcu", "--instance", "250", "--hil", "udpout:127.0.0.1:9",
+    proc = subprocess.Popen([sys.executable, "-m", "fcuemu.fcu", "--instance", "250", "--hil", "udpout:127.0.0.1:9",
                              "--hil-connect-timeout", "0.5", "--no-api-link", "--no-gcs-link"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     try:

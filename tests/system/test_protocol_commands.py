@@ -15,7 +15,7 @@ import time
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 from protocol_link import Link, m  # noqa: E402
 
-from fcu.mavlink.streams import MSG_IDS  # noqa: E402
+from fcuemu.fcu.mavlink.streams import MSG_IDS  # noqa: E402
 
 ACCEPTED, TEMP, DENIED, UNSUPPORTED = (m.MAV_RESULT_ACCEPTED, m.MAV_RESULT_TEMPORARILY_REJECTED, m.MAV_RESULT_DENIED,
                                        m.MAV_RESULT_UNSUPPORTED)

@@ -2,8 +2,8 @@
 
 import time
 
-from tools.launcher import ProcessGroup
-from tools.vehicle_spec import VehicleSpec, start_vehicle
+from fcuemu.tools.launcher import ProcessGroup
+from fcuemu.tools.vehicle_spec import VehicleSpec, start_vehicle
 
 
 def test_the_realtime_loop_keeps_250_hz_on_the_latest_samples_and_reports_its_jitter():

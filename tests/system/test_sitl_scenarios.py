@@ -8,7 +8,7 @@ import pytest
 
 
 def _sitl(*args, timeout=300):
-    return subprocess.run([sys.executable, "-m", "tools.cli", "sitl", *args], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "fcuemu.tools.cli", "sitl", *args], capture_output=True, text=True,
                           timeout=timeout)
 
 

@@ -2,8 +2,8 @@
 
 import numpy as np
 
-from iolib.steplog import read
-from tools.vehicle import SimVehicle, m
+from fcuemu.iolib.steplog import read
+from fcuemu.tools.vehicle import SimVehicle, m
 
 
 def _fly_to_hover(v):

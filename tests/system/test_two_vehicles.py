@@ -1,6 +1,6 @@
 """Several vehicles side by side (fixed instances and 'auto') do not interfere."""
 
-from tools.vehicle import SimVehicle, m
+from fcuemu.tools.vehicle import SimVehicle, m
 
 
 def _takeoff(v, alt):

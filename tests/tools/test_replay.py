@@ -8,17 +8,17 @@ from pathlib import Path
 
 import pytest
 
-from sim.airframe import load_airframe
-from sim.dynamics import rest_state
-from sim.plant import Plant, PlantConfig
-from tools.replay import OUTPUT_COLUMNS
+from fcuemu.sim.airframe import load_airframe
+from fcuemu.sim.dynamics import rest_state
+from fcuemu.sim.plant import Plant, PlantConfig
+from fcuemu.tools.replay import OUTPUT_COLUMNS
 
 REPO = Path(__file__).resolve().parents[2]
 G = 9.80665
 
 
 def fcuemu(*args):
-    return subprocess.run([sys.executable, "-m", "tools.cli", "replay", *map(str, args)], cwd=REPO,
+    return subprocess.run([sys.executable, "-m", "fcuemu.tools.cli", "replay", *map(str, args)], cwd=REPO,
                           capture_output=True, text=True, timeout=60)
 
 

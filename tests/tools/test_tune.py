@@ -8,9 +8,9 @@ import sys
 
 import pytest
 
-from fcu.params.registry import ParamRegistry, all_definitions
-from tools.cli import main
-from tools.tune import param_file, tunable
+from fcuemu.fcu.params.registry import ParamRegistry, all_definitions
+from fcuemu.tools.cli import main
+from fcuemu.tools.tune import param_file, tunable
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
@@ -43,7 +43,7 @@ def test_tuned_gains_fly_the_step_z_scenario(tuned):
     _, out, _, d = tuned
     params = d / "fly.json"               # the fcu binds (and rewrites) its --params file: fly a copy
     shutil.copy(out, params)
-    proc = subprocess.run([sys.executable, "-m", "tools.cli", "sitl", "--scenario", "step-z", "--params", str(params),
+    proc = subprocess.run([sys.executable, "-m", "fcuemu.tools.cli", "sitl", "--scenario", "step-z", "--params", str(params),
                            "--speed", "0", "--instance", "auto", "--log-dir", str(d / "logs")],
                           cwd=ROOT, capture_output=True, text=True, timeout=240)
     assert proc.returncode == 0, proc.stdout + proc.stderr

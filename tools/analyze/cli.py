@@ -360,7 +360,7 @@ def run_openloop_cmd(args) -> int:
 
 # ======================================================================================= motor
 def run_motor_cmd(args) -> int:
-    from sim.airframe import load_airframe
+    from fcuemu.sim.airframe import load_airframe
 
     from .motor import study
 

@@ -29,9 +29,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
 
-from fcu.control.attitude import euler_to_quat
-from fcu.topics import NAN, AttitudeSetpoint, TrajectorySetpoint
-from sim.airframe import Airframe, load_airframe
+from fcuemu.fcu.control.attitude import euler_to_quat
+from fcuemu.fcu.topics import NAN, AttitudeSetpoint, TrajectorySetpoint
+from fcuemu.sim.airframe import Airframe, load_airframe
 
 from ..mil import MilVehicle, f32
 from ..scenario.assertions import quat_to_euler
@@ -278,7 +278,7 @@ class StepExperiment:
 
 
 def _out_of_range(name: str, value) -> bool:
-    from fcu.params.registry import all_definitions
+    from fcuemu.fcu.params.registry import all_definitions
 
     d = all_definitions()[name]
     return d.type == "REAL32" and not d.min <= value <= d.max

@@ -33,13 +33,13 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import signal
 
-from fcu.control.attitude import euler_to_quat
-from fcu.control.chain import ControlChain
-from fcu.params import ParamRegistry
-from fcu.topics import NAN, AttitudeSetpoint, Estimate, TrajectorySetpoint
-from sim.airframe import Airframe
-from sim.dynamics import (N_STATE, P, QX, QY, QZ, VZ, W1, Model, dc_current_rates, derivatives, rest_state)
-from sim.motors import commands_from_controls
+from fcuemu.fcu.control.attitude import euler_to_quat
+from fcuemu.fcu.control.chain import ControlChain
+from fcuemu.fcu.params import ParamRegistry
+from fcuemu.fcu.topics import NAN, AttitudeSetpoint, Estimate, TrajectorySetpoint
+from fcuemu.sim.airframe import Airframe
+from fcuemu.sim.dynamics import (N_STATE, P, QX, QY, QZ, VZ, W1, Model, dc_current_rates, derivatives, rest_state)
+from fcuemu.sim.motors import commands_from_controls
 
 from ..airframes import fcu_defaults
 from .experiments import controller_params, set_params

@@ -20,10 +20,10 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from sim.airframe import Airframe
-from sim.dynamics import rest_state
-from sim.motors import dc_derivatives
-from sim.plant import Plant, PlantConfig
+from fcuemu.sim.airframe import Airframe
+from fcuemu.sim.dynamics import rest_state
+from fcuemu.sim.motors import dc_derivatives
+from fcuemu.sim.plant import Plant, PlantConfig
 
 from .metrics import step_metrics
 

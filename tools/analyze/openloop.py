@@ -22,7 +22,7 @@ import math
 import numpy as np
 from scipy import signal
 
-from sim.airframe import Airframe
+from fcuemu.sim.airframe import Airframe
 
 from ..replay import replay
 from .linear import firmware_params, linearise_plant

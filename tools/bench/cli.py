@@ -51,9 +51,9 @@ def _bytecode() -> str:
     """Start-up times depend on it: without cached bytecode every process compiles our modules."""
     import importlib.util
 
-    import fcu.process
+    from fcuemu.fcu import process
 
-    cached = os.path.exists(importlib.util.cache_from_source(fcu.process.__file__))
+    cached = os.path.exists(importlib.util.cache_from_source(process.__file__))
     note = "bytecode cached" if cached else "no cached bytecode (each process compiles fcuemu's modules, ~0.1 s)"
     if os.environ.get("PYTHONDONTWRITEBYTECODE"):
         note += ", PYTHONDONTWRITEBYTECODE set"
@@ -94,7 +94,7 @@ def run(args) -> int:
     if "mil" in wanted:
         rep("mil_rtf", lambda: lockstep.mil_rtf(args.seconds), "rtf")
     if "micro" in wanted:
-        from fcu.control.bench import run as control_run
+        from fcuemu.fcu.control.bench import run as control_run
 
         rep("plant_rk4_us", lambda: plant_measure("luukkonen", 20000, 1), "rk4_us")
         rep("plant_cycle_us", lambda: plant_measure("luukkonen", 20000, 1), "cycle_us")

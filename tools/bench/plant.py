@@ -1,6 +1,6 @@
 """Plant speed: microseconds per physics RK4 step and per lockstep cycle, for each stock airframe.
 
-    python -m tools.bench.plant [--steps N] [--runs K] [--airframe NAME ...]
+    python -m fcuemu.tools.bench.plant [--steps N] [--runs K] [--airframe NAME ...]
 
 Numbers are the median over K runs of N iterations each, with the vehicle hovering with a small
 rotor imbalance (noise on, gusts on, ground on), i.e. every code path of a normal flight:
@@ -19,9 +19,9 @@ import time
 
 
 def _hovering_plant(name: str):
-    from sim.airframe import load_airframe
-    from sim.dynamics import rest_state
-    from sim.plant import Plant, PlantConfig
+    from fcuemu.sim.airframe import load_airframe
+    from fcuemu.sim.dynamics import rest_state
+    from fcuemu.sim.plant import Plant, PlantConfig
 
     af = load_airframe(name)
     p = Plant(af, PlantConfig(seed=1, gust_std_m_s=0.5, wind_ned_m_s=(2.0, 0.0, 0.0)))
@@ -75,9 +75,9 @@ def measure(name: str, steps: int = 20000, runs: int = 5) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from sim.airframe import list_airframes
+    from fcuemu.sim.airframe import list_airframes
 
-    ap = argparse.ArgumentParser(prog="python -m tools.bench.plant", description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(prog="python -m fcuemu.tools.bench.plant", description=__doc__.split("\n")[0])
     ap.add_argument("--steps", type=int, default=20000, help="iterations per run (default 20000)")
     ap.add_argument("--runs", type=int, default=5, help="runs; the median is reported (default 5)")
     ap.add_argument("--airframe", action="append", help="airframe(s) to measure (default: all stock)")

@@ -129,7 +129,7 @@ def _error(spec: dict, why: str) -> dict:
 
 def _ray_run(spec: dict):
     """The Ray task: one run attempt on whichever node Ray picked."""
-    from tools.campaign.execute import run_one
+    from fcuemu.tools.campaign.execute import run_one
 
     try:  # ray.cancel interrupts a task with SIGINT: make sure it raises KeyboardInterrupt here
         signal.signal(signal.SIGINT, signal.default_int_handler)
@@ -160,9 +160,8 @@ class RayEngine(Engine):
         runtime_env = {"env_vars": env} if env else {}
         t0 = time.monotonic()
         if address:
-            # A cluster runs the driver's code: ship fcu/, sim/ and tools/ (the nodes need the dependencies).
-            root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-            runtime_env["py_modules"] = [os.path.join(root, p) for p in ("fcu", "sim", "tools")]
+            # A cluster runs the driver's code: ship the fcuemu package (the nodes need the dependencies).
+            runtime_env["py_modules"] = [_package_for_cluster()]
             ray.init(address=address, runtime_env=runtime_env, logging_level=logging.WARNING, log_to_driver=False)
         else:
             self.head = LocalRayHead(self.jobs)
@@ -261,6 +260,24 @@ class RayEngine(Engine):
             print(f"fcuemu campaign: ray shutdown: {e}", file=sys.stderr)
 
 
+def _package_for_cluster() -> str:
+    """A folder named fcuemu holding this installation's fcu, sim, tools and iolib, for Ray's py_modules
+    (the folders keep their repository names in a checkout, their installed names in a wheel)."""
+    import shutil
+    import tempfile
+
+    import fcuemu.fcu
+    import fcuemu.iolib
+    import fcuemu.sim
+    import fcuemu.tools
+
+    staged = os.path.join(tempfile.mkdtemp(prefix="fcuemu-ray-"), "fcuemu")
+    for name, pkg in (("fcu", fcuemu.fcu), ("sim", fcuemu.sim), ("tools", fcuemu.tools), ("iolib", fcuemu.iolib)):
+        shutil.copytree(os.path.dirname(pkg.__file__), os.path.join(staged, name),
+                        ignore=shutil.ignore_patterns("__pycache__"))
+    return staged
+
+
 class LocalRayHead:
     """A one-node Ray for this campaign: tools.campaign.rayhead in its own session (see there).
 
@@ -278,7 +295,7 @@ class LocalRayHead:
         # Short, whatever TMPDIR says: Ray's Unix socket paths (<= 107 bytes) live under it.
         self.temp_dir = tempfile.mkdtemp(prefix="fcuemu-ray-", dir="/tmp" if os.path.isdir("/tmp") else None)
         self.log = open(os.path.join(self.temp_dir, "head.log"), "w+b")
-        self.proc = subprocess.Popen([sys.executable, "-m", "tools.campaign.rayhead", str(cpus), self.temp_dir],
+        self.proc = subprocess.Popen([sys.executable, "-m", "fcuemu.tools.campaign.rayhead", str(cpus), self.temp_dir],
                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self.log,
                                      env=child_env(), start_new_session=True)
         import queue

@@ -41,7 +41,7 @@ class Zygote:
     """The engine's end of one fork server. Thread-safe; `wakeup_fd` turns readable on every exit."""
 
     def __init__(self, ready_timeout_s: float = 60.0):
-        self.proc = subprocess.Popen([sys.executable, "-m", "tools.campaign.zygote"], stdin=subprocess.PIPE,
+        self.proc = subprocess.Popen([sys.executable, "-m", "fcuemu.tools.campaign.zygote"], stdin=subprocess.PIPE,
                                      stdout=subprocess.PIPE, stderr=None, env=child_env(), start_new_session=True)
         self._lock = threading.Lock()
         self._cond = threading.Condition(self._lock)

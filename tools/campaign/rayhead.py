@@ -1,4 +1,4 @@
-"""`python -m tools.campaign.rayhead CPUS TEMP_DIR`: a one-node Ray for one campaign, in its own session.
+"""`python -m fcuemu.tools.campaign.rayhead CPUS TEMP_DIR`: a one-node Ray for one campaign, in its own session.
 
 The campaign (the Ray driver) starts this process with `start_new_session`, so a terminal's
 Ctrl-C reaches the driver only, which then stops the runs and this head in order. Here
@@ -18,13 +18,13 @@ import sys
 
 
 def _end(*_) -> None:
-    from tools.campaign.execute import kill_session
+    from fcuemu.tools.campaign.execute import kill_session
 
     kill_session(os.getsid(0))  # this session: every process Ray started (in any group), then us
 
 
 def main(argv: list[str]) -> int:
-    from tools.child import die_with_parent
+    from fcuemu.tools.child import die_with_parent
 
     die_with_parent()
     signal.signal(signal.SIGINT, signal.SIG_IGN)

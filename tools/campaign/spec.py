@@ -309,7 +309,7 @@ def _embed_airframe(base: dict, scenario_dir: str, fail) -> dict:
 
 
 def _stock_airframes() -> list:
-    from sim.airframe import list_airframes
+    from fcuemu.sim.airframe import list_airframes
 
     return list_airframes()
 
@@ -500,7 +500,7 @@ def _airframe_doc(base: dict, af) -> dict:
     """The raw TOML document of an airframe: a stock name or an embedded file."""
     if isinstance(af, dict):
         return copy.deepcopy(af["toml"])
-    from sim.airframe import AIRFRAME_DIR
+    from fcuemu.sim.airframe import AIRFRAME_DIR
 
     path = af if os.path.isfile(str(af)) else os.path.join(AIRFRAME_DIR, f"{af}.toml")
     with open(path, "rb") as f:
@@ -556,7 +556,7 @@ def build_run(c: Campaign, assignments: dict) -> dict:
                     if k.startswith("noise_std"):
                         cur = sensor[k]["value"] if isinstance(sensor[k], dict) else sensor[k]
                         _set_value(sensor, k, float(cur) * float(noise_scale))
-        from sim.airframe import parse_airframe
+        from fcuemu.sim.airframe import parse_airframe
 
         parse_airframe(doc, f"{af_base_name} (as the campaign changes it)")  # the sim would refuse it: say so now
         airframe = {"name": af_base_name, "toml": doc}
@@ -596,7 +596,7 @@ def _nominal_firmware_params(base: dict, af_choice, perturbed_doc: dict) -> dict
     The launcher derives the firmware's model (mass, inertia, rotor geometry, hover thrust) from
     the plant's airframe file; a robustness campaign perturbs the plant, not what the firmware
     was configured for, so those parameters are pinned to the nominal airframe's values."""
-    from sim.airframe import parse_airframe
+    from fcuemu.sim.airframe import parse_airframe
 
     from ..airframes import fcu_defaults
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import json
 import os
 
-from iolib.files import atomic_write
+from fcuemu.iolib.files import atomic_write
 
 FINISHED = ("pass", "fail")
 MANIFEST = "campaign.json"

@@ -1,4 +1,4 @@
-"""`python -m tools.campaign.zygote`: a single-threaded, pre-imported fork server for run processes.
+"""`python -m fcuemu.tools.campaign.zygote`: a single-threaded, pre-imported fork server for run processes.
 
 Importing the firmware, the plant, pymavlink and numpy costs about a second; a MIL run of a
 short scenario takes less. So an engine starts one zygote, which imports all that once, and
@@ -42,7 +42,7 @@ def _shutdown(children: dict, scratches: list) -> None:
     collects; the rest it never will)."""
     import shutil
 
-    from tools.campaign.execute import sweep
+    from fcuemu.tools.campaign.execute import sweep
 
     for pid in list(children):
         try:
@@ -55,7 +55,7 @@ def _shutdown(children: dict, scratches: list) -> None:
 
 
 def serve() -> int:
-    from tools.child import die_with_parent
+    from fcuemu.tools.child import die_with_parent
 
     die_with_parent()
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the engine decides what a Ctrl-C stops
@@ -67,7 +67,7 @@ def serve() -> int:
         os._exit(1)
 
     signal.signal(signal.SIGTERM, on_term)
-    from tools.campaign import runproc  # noqa: F401,E402  - the preload: every import a run needs
+    from fcuemu.tools.campaign import runproc  # noqa: F401,E402  - the preload: every import a run needs
 
     try:
         _emit({"event": "ready", "pid": os.getpid()})
@@ -79,7 +79,7 @@ def serve() -> int:
 
 
 def _loop(children: dict, scratches: list) -> None:
-    from tools.campaign import runproc
+    from fcuemu.tools.campaign import runproc
 
     buf = b""
     stdin = 0

@@ -14,11 +14,11 @@ import tempfile
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from fcu.mavlink.offboard import OffboardHandler
-from fcu.mission.store import MissionItem
+from fcuemu.fcu.mavlink.offboard import OffboardHandler
+from fcuemu.fcu.mission.store import MissionItem
 
 from ..mil import MilVehicle, Wire
-from iolib.steplog import read as read_steplog
+from fcuemu.iolib.steplog import read as read_steplog
 from ..vehicle import SimVehicle, VehicleError, attitude_target_args, local_ned_target_args
 from ..vehicle_spec import VehicleSpec
 from .format import Scenario

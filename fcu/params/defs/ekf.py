@@ -2,7 +2,7 @@
 attitude filter (PX4's former attitude_estimator_q). Defaults are PX4's unless the description says
 why not. `fcu.estimator.EstimatorConfig.from_params` is the only reader."""
 
-from fcu.params import INT32, REAL32, define
+from fcuemu.fcu.params import INT32, REAL32, define
 
 # -- attitude filter (complementary, Mahony-style) ------------------------------------------------
 define("ATT_W_ACC", REAL32, 0.2, 0.0, 1.0, "1/s",

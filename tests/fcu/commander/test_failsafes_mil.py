@@ -3,7 +3,7 @@
 import pytest
 from pymavlink.dialects.v20 import common as m
 
-from tools.mil import MilVehicle
+from fcuemu.tools.mil import MilVehicle
 
 T_PERIOD = 4000
 

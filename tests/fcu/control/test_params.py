@@ -3,11 +3,11 @@ import sys
 
 import pytest
 
-from fcu.control.airframe_gains import GAIN_OVERRIDES, SEED000_PRESETS, airframe_params_from, model_params
-from fcu.control.chain import ControlChain
-from fcu.params import ParamRegistry
-from fcu.params.registry import all_definitions
-from sim.airframe import list_airframes, load_airframe
+from fcuemu.fcu.control.airframe_gains import GAIN_OVERRIDES, SEED000_PRESETS, airframe_params_from, model_params
+from fcuemu.fcu.control.chain import ControlChain
+from fcuemu.fcu.params import ParamRegistry
+from fcuemu.fcu.params.registry import all_definitions
+from fcuemu.sim.airframe import list_airframes, load_airframe
 
 OURS = ("MC_", "MPC_", "CA_", "VEH_", "EUL_", "BS_", "ATT_CTRL_MODE", "THR_MDL_FAC", "IMU_DGYRO_CUTOFF")
 
@@ -75,6 +75,6 @@ def test_control_package_imports_neither_sim_nor_numpy():
 
 
 def test_bench_runs():
-    from fcu.control import bench
+    from fcuemu.fcu.control import bench
     res = bench.run(n=200, mode=0)
     assert set(res) >= {"position", "mixer", "chain.step"} and all(v > 0 for v in res.values())

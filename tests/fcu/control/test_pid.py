@@ -2,7 +2,7 @@ import math
 
 import pytest
 
-from fcu.control.pid import Pid, PidGains, lowpass_alpha
+from fcuemu.fcu.control.pid import Pid, PidGains, lowpass_alpha
 
 DT = 0.004
 

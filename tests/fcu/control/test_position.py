@@ -2,10 +2,10 @@ import math
 
 import pytest
 
-from fcu.control.attitude import quat_to_euler
-from fcu.control.position import G, PositionController, PositionGains, bodyz_to_quat, constrain_xy
-from fcu.params import ParamRegistry
-from fcu.topics import Estimate, TrajectorySetpoint
+from fcuemu.fcu.control.attitude import quat_to_euler
+from fcuemu.fcu.control.position import G, PositionController, PositionGains, bodyz_to_quat, constrain_xy
+from fcuemu.fcu.params import ParamRegistry
+from fcuemu.fcu.topics import Estimate, TrajectorySetpoint
 
 NAN = math.nan
 DT = 0.02

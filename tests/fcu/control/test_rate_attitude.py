@@ -3,11 +3,11 @@ import random
 
 import pytest
 
-from fcu.control.attitude import (AttitudeController, AttitudeGains, BacksteppingController,
+from fcuemu.fcu.control.attitude import (AttitudeController, AttitudeGains, BacksteppingController,
                                   BacksteppingGains, EulerPidController, EulerPidGains, euler_rates,
                                   euler_to_quat, quat_to_euler, wrap_pi)
-from fcu.control.rate import RateController, RateGains
-from fcu.params import ParamRegistry
+from fcuemu.fcu.control.rate import RateController, RateGains
+from fcuemu.fcu.params import ParamRegistry
 
 DT = 0.004
 LEVEL = (1.0, 0.0, 0.0, 0.0)
@@ -201,8 +201,8 @@ def test_backstepping_is_a_pd_at_hover():
 
 def test_backstepping_gyroscopic_sign_matches_the_plant():
     """sim.dynamics: p_dot gets +q Jr sum(spin w)/Ixx; our a2 q Omega_r with Omega_r = sum(spin w)."""
-    from sim.airframe import load_airframe
-    from sim.dynamics import Model, rest_state
+    from fcuemu.sim.airframe import load_airframe
+    from fcuemu.sim.dynamics import Model, rest_state
     af = load_airframe("seed000")
     m = Model(af)
     x = rest_state()
@@ -211,7 +211,7 @@ def test_backstepping_gyroscopic_sign_matches_the_plant():
     base = m.rates(*x[3:10], 0.0, q_rate, 0.0, *w, 0.0, 0.0, 0.0)
     m2 = Model(af)
     m2.gyroscopic = False
-    from sim import dynamics
+    from fcuemu.sim import dynamics
     m2.rates = dynamics._make_rates(m2)
     nogyro = m2.rates(*x[3:10], 0.0, q_rate, 0.0, *w, 0.0, 0.0, 0.0)
     omega_r = sum(r.spin * wi for r, wi in zip(af.rotors, w))

@@ -12,8 +12,8 @@ import math
 import random
 from dataclasses import dataclass, field
 
-from fcu.estimator.geo import MapProjection
-from fcu.topics import ACCEL_BITS, BARO_BITS, GYRO_BITS, MAG_BITS, GpsSample, SensorSample
+from fcuemu.fcu.estimator.geo import MapProjection
+from fcuemu.fcu.topics import ACCEL_BITS, BARO_BITS, GYRO_BITS, MAG_BITS, GpsSample, SensorSample
 
 G = 9.80665
 DT_US = 4000

@@ -5,7 +5,7 @@ import math
 
 import pytest
 
-from fcu.estimator import Estimator, EstimatorConfig
+from fcuemu.fcu.estimator import Estimator, EstimatorConfig
 
 from .est_synth import FIELD_NED, Sensors, Signal, Synth, Trajectory, angle_err_deg, tilt_err_deg
 

@@ -4,10 +4,10 @@ import math
 
 import pytest
 
-from fcu.estimator import EstimatorConfig
-from fcu.estimator.config import PARAM_NAMES
-from fcu.params import ParamRegistry
-from fcu.params.registry import all_definitions
+from fcuemu.fcu.estimator import EstimatorConfig
+from fcuemu.fcu.estimator.config import PARAM_NAMES
+from fcuemu.fcu.params import ParamRegistry
+from fcuemu.fcu.params.registry import all_definitions
 
 
 def test_every_config_field_has_a_documented_parameter():

@@ -5,8 +5,8 @@ import math
 
 import pytest
 
-from fcu.estimator import Estimator, EstimatorConfig
-from fcu.topics import RESET_BIT
+from fcuemu.fcu.estimator import Estimator, EstimatorConfig
+from fcuemu.fcu.topics import RESET_BIT
 
 from .est_synth import FIELD_NED, Sensors, Synth, Trajectory, tilt_err_deg
 from .test_est_position import flight, sensors

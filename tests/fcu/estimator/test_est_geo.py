@@ -5,7 +5,7 @@ import random
 
 import pytest
 
-from fcu.estimator.geo import EARTH_RADIUS_M, MapProjection
+from fcuemu.fcu.estimator.geo import EARTH_RADIUS_M, MapProjection
 
 
 def great_circle(lat1, lon1, lat2, lon2):

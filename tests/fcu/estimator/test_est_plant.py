@@ -9,11 +9,11 @@ import math
 
 import pytest
 
-from fcu.estimator import Estimator, EstimatorConfig, MapProjection
-from fcu.topics import GpsSample, SensorSample
+from fcuemu.fcu.estimator import Estimator, EstimatorConfig, MapProjection
+from fcuemu.fcu.topics import GpsSample, SensorSample
 
-plant_mod = pytest.importorskip("sim.plant")
-airframe_mod = pytest.importorskip("sim.airframe")
+plant_mod = pytest.importorskip("fcuemu.sim.plant")
+airframe_mod = pytest.importorskip("fcuemu.sim.airframe")
 
 
 def euler(q):

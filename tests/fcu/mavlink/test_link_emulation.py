@@ -5,9 +5,9 @@ import statistics
 
 import pytest
 
-from fcu.mavlink.dialect import mavlink as m
-from fcu.mavlink.endpoint import Endpoint
-from fcu.mavlink.linkemu import (RADIO_COMPID, RADIO_SYSID, EmulatedTransport, LinkConfig, LinkEmulator,
+from fcuemu.fcu.mavlink.dialect import mavlink as m
+from fcuemu.fcu.mavlink.endpoint import Endpoint
+from fcuemu.fcu.mavlink.linkemu import (RADIO_COMPID, RADIO_SYSID, EmulatedTransport, LinkConfig, LinkEmulator,
                                  LinkSpecError, parse_link_spec, sik_units, split_url)
 
 TICK = 4000
@@ -293,8 +293,8 @@ class Sink:
 
 
 def _vehicle_on(spec):
-    from fcu.mavlink.vehicle import VehicleInterface
-    from tools.mil import MilVehicle
+    from fcuemu.fcu.mavlink.vehicle import VehicleInterface
+    from fcuemu.tools.mil import MilVehicle
 
     mil = MilVehicle("luukkonen", seed=1, log=False)
     ep = Endpoint("gcs", Sink(), 1)

@@ -2,8 +2,8 @@
 
 import random
 
-from fcu.mavlink.dialect import mavlink as m
-from fcu.mavlink.endpoint import Endpoint
+from fcuemu.fcu.mavlink.dialect import mavlink as m
+from fcuemu.fcu.mavlink.endpoint import Endpoint
 
 _TX = m.MAVLink(None, srcSystem=200, srcComponent=1)
 

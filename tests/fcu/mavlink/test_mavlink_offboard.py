@@ -4,9 +4,9 @@ import math
 
 import pytest
 
-from fcu.mavlink.dialect import mavlink as m
-from fcu.mavlink.offboard import (SetpointError, attitude_setpoint, global_int_setpoint, local_ned_setpoint)
-from fcu.topics import AttitudeSetpoint, Estimate, RatesSetpoint, TrajectorySetpoint
+from fcuemu.fcu.mavlink.dialect import mavlink as m
+from fcuemu.fcu.mavlink.offboard import (SetpointError, attitude_setpoint, global_int_setpoint, local_ned_setpoint)
+from fcuemu.fcu.topics import AttitudeSetpoint, Estimate, RatesSetpoint, TrajectorySetpoint
 
 NAN = math.nan
 

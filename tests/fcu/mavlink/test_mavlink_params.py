@@ -5,9 +5,9 @@ import struct
 
 import pytest
 
-from fcu.mavlink.dialect import mavlink as m
-from fcu.mavlink.params import ParamServer, decode, encode
-from fcu.params import INT32, REAL32, ParamError, ParamRegistry
+from fcuemu.fcu.mavlink.dialect import mavlink as m
+from fcuemu.fcu.mavlink.params import ParamServer, decode, encode
+from fcuemu.fcu.params import INT32, REAL32, ParamError, ParamRegistry
 
 _GCS = m.MAVLink(None, srcSystem=245, srcComponent=190)
 _RX = m.MAVLink(None, srcSystem=1, srcComponent=1)

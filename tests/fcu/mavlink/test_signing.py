@@ -10,9 +10,9 @@ import stat
 
 import pytest
 
-from fcu.mavlink.dialect import mavlink as m
-from fcu.mavlink.endpoint import Endpoint
-from fcu.mavlink.signing import VehicleSigning, fingerprint, key_from_text, timestamp_now
+from fcuemu.fcu.mavlink.dialect import mavlink as m
+from fcuemu.fcu.mavlink.endpoint import Endpoint
+from fcuemu.fcu.mavlink.signing import VehicleSigning, fingerprint, key_from_text, timestamp_now
 
 KEY = bytes(range(32))
 NOW = timestamp_now()  # 10 us units since 2015: a ground station's clock
@@ -183,7 +183,7 @@ def test_a_link_with_signing_off_neither_signs_nor_checks():
 
 
 def test_a_corrupt_signing_file_is_a_clear_error(tmp_path):
-    from fcu.mavlink.signing import SigningError
+    from fcuemu.fcu.mavlink.signing import SigningError
 
     p = tmp_path / "bad.json"
     p.write_text("{not json")

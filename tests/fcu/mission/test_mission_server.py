@@ -4,9 +4,9 @@ import math
 
 import pytest
 
-from fcu.mavlink.dialect import mavlink as m
-from fcu.mavlink.mission import RETRY_S, TIMEOUT_S, MissionServer
-from fcu.mission import store as st
+from fcuemu.fcu.mavlink.dialect import mavlink as m
+from fcuemu.fcu.mavlink.mission import RETRY_S, TIMEOUT_S, MissionServer
+from fcuemu.fcu.mission import store as st
 
 _RX = m.MAVLink(None, srcSystem=1, srcComponent=1)
 _CLIENTS = {}

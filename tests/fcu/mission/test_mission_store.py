@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from fcu.mission import store as st
+from fcuemu.fcu.mission import store as st
 
 NAN = math.nan
 

@@ -6,15 +6,15 @@ import statistics
 
 import pytest
 
-from sim.airframe import GpsNoise, SensorNoise, load_airframe
-from sim.dynamics import quat_from_euler, rest_state, world_to_body
-from sim.environment import ZURICH_MAG_NED_GAUSS, isa_pressure_pa
-from sim.geodesy import LocalFrame, ecef_to_geodetic, geodetic_to_ecef
-from sim.plant import Plant, PlantConfig
-from sim.rng import NormalStream
-from sim.sensors import ACCEL_BITS, BARO_BITS, GYRO_BITS, MAG_BITS
-from sim.sensors.common import Schedule, VectorNoise
-from sim.sensors.gps import Gps
+from fcuemu.sim.airframe import GpsNoise, SensorNoise, load_airframe
+from fcuemu.sim.dynamics import quat_from_euler, rest_state, world_to_body
+from fcuemu.sim.environment import ZURICH_MAG_NED_GAUSS, isa_pressure_pa
+from fcuemu.sim.geodesy import LocalFrame, ecef_to_geodetic, geodetic_to_ecef
+from fcuemu.sim.plant import Plant, PlantConfig
+from fcuemu.sim.rng import NormalStream
+from fcuemu.sim.sensors import ACCEL_BITS, BARO_BITS, GYRO_BITS, MAG_BITS
+from fcuemu.sim.sensors.common import Schedule, VectorNoise
+from fcuemu.sim.sensors.gps import Gps
 
 G = 9.80665
 

@@ -5,11 +5,11 @@ import math
 import numpy as np
 import pytest
 
-from sim.airframe import load_airframe
-from sim.dynamics import Model, derivatives
-from tools.analyze.experiments import StepConfig, run_step
-from tools.analyze.linear import (analyse_axis, build_loop, firmware_params, linearise_plant, margins)
-from tools.analyze.metrics import step_metrics
+from fcuemu.sim.airframe import load_airframe
+from fcuemu.sim.dynamics import Model, derivatives
+from fcuemu.tools.analyze.experiments import StepConfig, run_step
+from fcuemu.tools.analyze.linear import (analyse_axis, build_loop, firmware_params, linearise_plant, margins)
+from fcuemu.tools.analyze.metrics import step_metrics
 
 G0 = 9.80665
 
@@ -76,7 +76,7 @@ def test_reduced_model_is_the_analytic_hover_model(lin):
 def test_axis_transfer_functions_are_seed001s(lin, axis):
     """Gr, Gp (and yaw): k / (s^2 (s + 1/tau)); Gz: k / (s (s + A/m) (s + 1/tau)), k from the firmware's mixer."""
     af, lp = lin
-    from fcu.control.chain import ControlChain
+    from fcuemu.fcu.control.chain import ControlChain
 
     alloc = ControlChain(firmware_params(af)).mixer.alloc
     tau = af.motor_tau_s

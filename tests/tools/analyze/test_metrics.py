@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from tools.analyze.metrics import (control_effort, error_integrals, second_order_overshoot_pct, second_order_step,
+from fcuemu.tools.analyze.metrics import (control_effort, error_integrals, second_order_overshoot_pct, second_order_step,
                                    settling_time, step_metrics)
 
 

@@ -4,9 +4,9 @@ import json
 
 import pytest
 
-from sim.airframe import load_airframe
-from tools.analyze.motor import study
-from tools.analyze.openloop import run_study, step_pattern
+from fcuemu.sim.airframe import load_airframe
+from fcuemu.tools.analyze.motor import study
+from fcuemu.tools.analyze.openloop import run_study, step_pattern
 
 
 @pytest.mark.parametrize("name", ["roll", "pitch", "yaw", "collective"])
@@ -31,7 +31,7 @@ def test_dc_motor_study_plant_matches_the_ode_and_is_slower_than_the_lag():
 
 
 def test_analyze_motor_and_open_loop_cli(tmp_path, capsys):
-    from tools.cli import main
+    from fcuemu.tools.cli import main
 
     assert main(["analyze", "motor", "--report", str(tmp_path / "m")]) == 0
     assert json.loads((tmp_path / "m" / "report.json").read_text())["spin_up"]["v_max"] > 9.0
@@ -43,8 +43,8 @@ def test_analyze_motor_and_open_loop_cli(tmp_path, capsys):
 
 
 def test_step_with_the_dc_motor_model_flies():
-    from tools.analyze.experiments import StepConfig, resolve_airframe, run_step
-    from tools.analyze.linear import analyse_axis
+    from fcuemu.tools.analyze.experiments import StepConfig, resolve_airframe, run_step
+    from fcuemu.tools.analyze.linear import analyse_axis
 
     r = run_step(StepConfig("roll", "pid", airframe="seed001", motor_model="dc", record_s=2.0, settle_s=1.0))
     assert r.ok and r.metrics["overshoot_pct"] < 15.0 and 0.1 < r.metrics["rise_time_s"] < 0.6

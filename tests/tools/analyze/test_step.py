@@ -6,10 +6,10 @@ import math
 
 import pytest
 
-from fcu.control.chain import ControlChain
-from sim.airframe import load_airframe
-from tools.analyze.experiments import INTEGRAL_PARAMS, StepConfig, controller_params, run_step
-from tools.analyze.linear import firmware_params
+from fcuemu.fcu.control.chain import ControlChain
+from fcuemu.sim.airframe import load_airframe
+from fcuemu.tools.analyze.experiments import INTEGRAL_PARAMS, StepConfig, controller_params, run_step
+from fcuemu.tools.analyze.linear import firmware_params
 
 TORQUE = 0.02  # N m about body x: a centre-of-gravity offset of ~4 mm on luukkonen
 
@@ -43,7 +43,7 @@ def test_pd_means_every_integral_gain_zeroed():
 
 
 def test_analyze_step_cli_writes_the_report(tmp_path, capsys):
-    from tools.cli import main
+    from fcuemu.tools.cli import main
 
     rc = main(["analyze", "step", "--axis", "yaw", "--controller", "pid,backstepping", "--record", "2",
                "--settle", "1", "--report", str(tmp_path)])

@@ -11,7 +11,7 @@ import time
 import numpy as np
 import pytest
 
-from tools.campaign import engines, execute, spec
+from fcuemu.tools.campaign import engines, execute, spec
 
 FIXTURES = os.path.join(os.path.dirname(__file__), "fixtures")
 

@@ -10,10 +10,10 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from tools.campaign import report, spec
-from tools.campaign.progress import Progress, fmt_duration
-from tools.campaign.store import Store
-from tools.scenario import load as load_scenario
+from fcuemu.tools.campaign import report, spec
+from fcuemu.tools.campaign.progress import Progress, fmt_duration
+from fcuemu.tools.campaign.store import Store
+from fcuemu.tools.scenario import load as load_scenario
 
 FIXTURES = os.path.join(os.path.dirname(__file__), "fixtures")
 

@@ -11,8 +11,8 @@ import textwrap
 
 import pytest
 
-from tools.campaign import spec
-from tools.campaign.spec import CampaignError
+from fcuemu.tools.campaign import spec
+from fcuemu.tools.campaign.spec import CampaignError
 
 FIXTURES = os.path.join(os.path.dirname(__file__), "fixtures")
 SEEDS_WIND = os.path.join(FIXTURES, "seeds-wind.toml")
@@ -184,8 +184,8 @@ def test_airframe_overrides_change_the_plant_and_pin_the_firmware_to_the_nominal
 
 
 def test_the_airframe_document_writes_back_to_an_airframe_the_sim_loads(tmp_path):
-    from sim.airframe import load_airframe
-    from tools.campaign.runproc import materialize
+    from fcuemu.sim.airframe import load_airframe
+    from fcuemu.tools.campaign.runproc import materialize
 
     c = campaign(tmp_path, """
         [overrides]

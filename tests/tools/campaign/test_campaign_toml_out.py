@@ -9,9 +9,9 @@ import tomllib
 
 import pytest
 
-from sim.airframe import AIRFRAME_DIR
-from tools.campaign import toml_out
-from tools.scenario.format import BUILTIN_DIR
+from fcuemu.sim.airframe import AIRFRAME_DIR
+from fcuemu.tools.campaign import toml_out
+from fcuemu.tools.scenario.format import BUILTIN_DIR
 
 FILES = sorted(glob.glob(os.path.join(BUILTIN_DIR, "*.toml")) + glob.glob(os.path.join(AIRFRAME_DIR, "*.toml")))
 

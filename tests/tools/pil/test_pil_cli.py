@@ -38,7 +38,7 @@ min = 2.0
 
 
 def _pil(*args, timeout=240):
-    return subprocess.run([sys.executable, "-m", "tools.cli", "pil", *args], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "fcuemu.tools.cli", "pil", *args], capture_output=True, text=True,
                           timeout=timeout)
 
 

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from tools.pil.compare import GROUPS, compare, tolerances
-from tools.scenario.runner import RunLog
+from fcuemu.tools.pil.compare import GROUPS, compare, tolerances
+from fcuemu.tools.scenario.runner import RunLog
 
 
 def _run(n=100, **changes):
