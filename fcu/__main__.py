@@ -5,34 +5,32 @@ from __future__ import annotations
 import argparse
 import sys
 
-HIL_BASE_PORT = 4560
-API_BASE_PORT = 14540
-GCS_PORT = 14550
+from fcuemu.iolib.wire import API_BASE_PORT, GCS_PORT, HIL_BASE_PORT
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--instance", type=int, default=0, help="N: sysid 1+N, API link to 14540+N, HIL 4560+N")
+    p.add_argument("--instance", type=int, default=0, help=f"N: sysid 1+N, API link to {API_BASE_PORT}+N, HIL {HIL_BASE_PORT}+N")
     p.add_argument("--sysid", type=int, default=None, help="MAVLink system id (default 1 + instance)")
-    p.add_argument("--hil", default=None, help="link to the sim: udpout:HOST:PORT (default 127.0.0.1:4560+N) "
+    p.add_argument("--hil", default=None, help=f"link to the sim: udpout:HOST:PORT (default 127.0.0.1:{HIL_BASE_PORT}+N) "
                    "or serial:DEVICE:BAUD")
     p.add_argument("--mavlink", action="append", default=[], metavar="URL[;SPEC]",
                    help="extra MAVLink endpoint (udpin:, udpout:, tcpin:, serial:DEV:BAUD); repeatable; a link "
                         "spec after ';' emulates a radio on it, e.g. 'udpin:0.0.0.0:14560;loss=0.2,latency=80ms'")
     p.add_argument("--gcs-url", default=None, metavar="URL",
-                   help="the GCS link's endpoint instead of udpout:127.0.0.1:14550 (e.g. serial:/dev/pts/3:57600)")
+                   help=f"the GCS link's endpoint instead of udpout:127.0.0.1:{GCS_PORT} (e.g. serial:/dev/pts/3:57600)")
     p.add_argument("--gcs-link", default=None, metavar="SPEC",
                    help="emulate a radio on the GCS link: 'baud=57600,loss=0.1,burst=3,latency=80ms,jitter=20ms,"
                         "duplex=full' (keys: baud txbuf loss burst latency jitter corrupt ecc duplex radio rssi noise "
                         "down datarate trusted signing; preset 'sik'); see fcu/mavlink/README.md")
-    p.add_argument("--api-link", default=None, metavar="SPEC", help="the same for the API link (14540+N)")
+    p.add_argument("--api-link", default=None, metavar="SPEC", help=f"the same for the API link ({API_BASE_PORT}+N)")
     p.add_argument("--seed", type=int, default=0, help="the vehicle's seed (link emulation's random draws)")
     p.add_argument("--signing-key", default=None, metavar="KEY",
                    help="MAVLink 2 signing key: 64 hex digits or a passphrase (SHA-256); signing on at start")
     p.add_argument("--signing-file", default=None, metavar="FILE",
                    help="where the signing key and timestamp persist (default: next to --params, "
                         "NAME.signing.json)")
-    p.add_argument("--no-api-link", action="store_true", help="do not stream to 127.0.0.1:14540+N")
-    p.add_argument("--no-gcs-link", action="store_true", help="do not stream to 127.0.0.1:14550")
+    p.add_argument("--no-api-link", action="store_true", help=f"do not stream to 127.0.0.1:{API_BASE_PORT}+N")
+    p.add_argument("--no-gcs-link", action="store_true", help=f"do not stream to 127.0.0.1:{GCS_PORT}")
     p.add_argument("--params", default=None, metavar="FILE",
                    help="load parameters from FILE and save every change to it atomically")
     p.add_argument("--defaults", default=None, metavar="FILE",

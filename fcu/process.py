@@ -22,22 +22,22 @@ import json
 import os
 import select
 import signal
-import struct
 import sys
 import time
 
-from .__main__ import API_BASE_PORT, GCS_PORT, HIL_BASE_PORT
+from fcuemu.iolib.wire import API_BASE_PORT, GCS_PORT, HIL_BASE_PORT, SIM_COMMANDS
 from .core import Firmware
 from .mavlink.dialect import mavlink
 from .mavlink.endpoint import Endpoint
 from .mavlink.linkemu import LinkConfig
 from .mavlink.hil import battery_from_hil, gps_from_hil, sensor_from_fields, sensor_from_hil
 from fcuemu.iolib.transport import TransportError
-from .mavlink.commands import SIM_COMMANDS
 from .mavlink.vehicle import VehicleInterface
 from .params import ParamError, ParamRegistry
 
 from fcuemu.iolib.fast import Decoder, Encoder
+from fcuemu.iolib.tlog import TlogWriter
+from fcuemu.iolib.args import parse_assignments
 from fcuemu.iolib.spin import SpinGovernor
 from .scheduler import Scheduler
 
@@ -67,26 +67,6 @@ def _raise_stop(*_):
 def emit(event: dict) -> None:
     sys.stdout.write("@fcuemu " + json.dumps(event) + "\n")
     sys.stdout.flush()
-
-
-class TlogWriter:
-    """pymavlink's .tlog: per frame an 8-byte big-endian unix time in us, then the raw frame.
-
-    The time is vehicle time (plus the fixed --utc-start), so a lockstep run's log
-    does not depend on the wall clock.
-    """
-
-    def __init__(self, path: str, clock):
-        self._f = open(path, "wb", buffering=1 << 16)
-        self._clock = clock
-        self._pack = struct.Struct(">Q").pack
-
-    def __call__(self, frame: bytes) -> None:
-        self._f.write(self._pack(self._clock()))
-        self._f.write(frame)
-
-    def close(self) -> None:
-        self._f.close()
 
 
 class JitterStats:
@@ -129,7 +109,8 @@ class FcuProcess:
         self.tlog = None
         if self.log_dir:
             os.makedirs(self.log_dir, exist_ok=True)
-            self.tlog = TlogWriter(os.path.join(self.log_dir, "fcu.tlog"), lambda: self.utc_start_us + self.t_us)
+            # Vehicle time (plus the fixed --utc-start): a lockstep run's log does not depend on the wall clock.
+            self.tlog = TlogWriter(os.path.join(self.log_dir, "fcu.tlog"), self._utc_us)
         self.fw = Firmware(self.params, use_truth=args.truth)
         self.sched = Scheduler(250.0)
         self.fw.add_tasks(self.sched)
@@ -180,11 +161,12 @@ class FcuProcess:
         if args.params:
             for w in params.bind_file(args.params):
                 print(f"fcu: parameter file {args.params}: {w} (ignored)", file=sys.stderr)
-        for item in args.set:
-            name, sep, value = item.partition("=")
-            if not sep:
-                raise ParamError(f"--set expects NAME=VALUE, got {item!r}")
-            params.set(name, float(value) if any(c in value for c in ".eE") else int(value))
+        try:
+            assignments = parse_assignments(args.set, "--set")
+        except ValueError as e:
+            raise ParamError(str(e)) from None
+        for name, value in assignments.items():
+            params.set(name, value)
         return params
 
     def _utc_us(self) -> int:

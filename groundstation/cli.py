@@ -14,6 +14,8 @@ import argparse
 import os
 import sys
 
+from fcuemu.iolib.wire import GCS_PORT
+
 from . import logs, modes, paramfile, planfile
 from .cmd_flight import cmd_arm, cmd_disarm, cmd_goto, cmd_hold, cmd_land, cmd_mode, cmd_rtl, cmd_takeoff
 from .cmd_logs import cmd_log, cmd_plot
@@ -35,7 +37,7 @@ __all__ = [  # also what other modules and tests take from here (the names moved
     "open_session", "build_parser", "command_label", "run_parsed", "main",
 ]
 
-DEFAULT_URL = "udpin:0.0.0.0:14550"
+DEFAULT_URL = f"udpin:0.0.0.0:{GCS_PORT}"
 
 
 class UsageError(Exception):

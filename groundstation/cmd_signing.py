@@ -6,7 +6,9 @@ import os
 import time
 
 from . import signing
-from .link import mavlink, signing_timestamp_now
+from fcuemu.iolib.signing import timestamp_now
+
+from .link import mavlink
 from .session import EXIT_FILE, EXIT_REFUSED, EXIT_USAGE, GcsError, Output, Session
 
 
@@ -30,7 +32,7 @@ def cmd_signing_setup(s: Session, a) -> dict:
     link = s.link
     key = _new_key(a)
     v = link.vehicle
-    ts = signing_timestamp_now()
+    ts = timestamp_now()
     t0 = time.monotonic()
     # Packed once with what we sign with now (an old key, or nothing): a repeat is the same frame. We keep
     # our old key until a frame signed with the new one arrives, so the vehicle's refusal can still be read.

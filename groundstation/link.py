@@ -23,17 +23,16 @@ import os
 
 os.environ["MAVLINK20"] = "1"  # MAVLink 2, also for any pymavlink.mavutil imported later
 
-import hashlib
 import queue
 import select
-import struct
 import threading
 import time
 import types
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from fcuemu.iolib.signing import check_signature_keeping_streams
+from fcuemu.iolib.signing import check_signature_keeping_streams, fingerprint, timestamp_now
+from fcuemu.iolib.tlog import TlogWriter
 
 from .linkstats import ClockRate, RateMeter, RttMeter, SeqTracker
 from .state import VehicleState
@@ -45,7 +44,6 @@ VEHICLE_LOST_S = 5.0  # no heartbeat for this long: the vehicle is gone
 DISCOVERY_EXTRA_S = 0.3  # after the first vehicle, listen this long for others
 TIMESYNC_PERIOD_S = 1.0
 HEARTBEAT_MIN_PERIOD_S = 0.1
-SIGNING_EPOCH_S = 1420070400  # MAVLink 2 signing timestamps count 10 us since 2015-01-01
 
 
 LinkError = TransportError  # the link could not be opened, or broke
@@ -92,36 +90,6 @@ class Subscription:
     def __exit__(self, *exc):
         self.close()
         return False
-
-
-class TlogWriter:
-    def __init__(self, path: str):
-        d = os.path.dirname(os.path.abspath(path))
-        os.makedirs(d, exist_ok=True)
-        self.path = path
-        self._f = open(path, "wb", buffering=1 << 16)
-        self._lock = threading.Lock()
-        self._pack = struct.Struct(">Q").pack
-
-    def write(self, frame: bytes, t: float | None = None) -> None:
-        usec = int((time.time() if t is None else t) * 1e6)
-        with self._lock:
-            if self._f is not None:
-                self._f.write(self._pack(usec) + bytes(frame))
-
-    def close(self) -> None:
-        with self._lock:
-            if self._f is not None:
-                self._f.close()
-                self._f = None
-
-
-def signing_timestamp_now() -> int:
-    return int(max(0.0, time.time() - SIGNING_EPOCH_S) * 100_000)
-
-
-def key_fingerprint(key: bytes | None) -> str | None:
-    return hashlib.sha256(key).hexdigest()[:8] if key else None
 
 
 class Link:
@@ -186,7 +154,7 @@ class Link:
             s.secret_key = bytes(key)
             s.sign_outgoing = True
             s.link_id = link_id
-            s.timestamp = max(s.timestamp, signing_timestamp_now())
+            s.timestamp = max(s.timestamp, timestamp_now())
             s.allow_unsigned_callback = self._allow_unsigned
             self._badsig_seen = s.badsig_count
             if "check_signature" not in vars(self.mav):
@@ -223,7 +191,7 @@ class Link:
 
     def signing_snapshot(self) -> dict:
         s = self.mav.signing
-        return {"enabled": self.signing_key is not None, "fingerprint": key_fingerprint(self.signing_key),
+        return {"enabled": self.signing_key is not None, "fingerprint": fingerprint(self.signing_key),
                 "signed_ok": s.goodsig_count, "rejected": s.reject_count, "unsigned": s.unsigned_count,
                 "signed_from_vehicle": self.signed_from_vehicle, "unsigned_from_vehicle": self.unsigned_from_vehicle}
 
@@ -393,7 +361,7 @@ class Link:
                     self._probe_frame(m.get_msgbuf())
                 self.rx_frames += 1
                 if self.tlog is not None:
-                    self.tlog.write(m.get_msgbuf(), wall)
+                    self.tlog.write(m.get_msgbuf(), int(wall * 1e6))
                 src = (m.get_srcSystem(), m.get_srcComponent())
                 if src[0] == self.source_system and src[1] == self.source_component:
                     continue  # our own frames echoed back (a broadcast or a router)

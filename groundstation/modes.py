@@ -8,29 +8,11 @@ stay armed), param2 = main mode, param3 = sub mode.
 
 from __future__ import annotations
 
-MAV_MODE_FLAG_CUSTOM_MODE_ENABLED = 1
-MAV_MODE_FLAG_SAFETY_ARMED = 128
+from pymavlink.dialects.v20.common import MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MAV_MODE_FLAG_SAFETY_ARMED
 
-# name -> (main, sub). The first ten are what every PX4 multicopter knows.
-PX4_MODES: dict[str, tuple[int, int]] = {
-    "MANUAL": (1, 0),
-    "ALTCTL": (2, 0),
-    "POSCTL": (3, 0),
-    "AUTO.TAKEOFF": (4, 2),
-    "AUTO.LOITER": (4, 3),
-    "AUTO.MISSION": (4, 4),
-    "AUTO.RTL": (4, 5),
-    "AUTO.LAND": (4, 6),
-    "OFFBOARD": (6, 0),
-    "STABILIZED": (7, 0),
-    # Known for decoding, rarely commanded from a ground station.
-    "ACRO": (5, 0),
-    "AUTO.READY": (4, 1),
-    "AUTO.FOLLOW_TARGET": (4, 8),
-    "AUTO.PRECLAND": (4, 9),
-    "POSCTL.ORBIT": (3, 1),
-    "TERMINATION": (10, 0),
-}
+from fcuemu.iolib.wire import PX4_MAIN_AUTO, PX4_MAIN_POSCTL, PX4_MODES
+from fcuemu.iolib.wire import custom_mode as _pack
+from fcuemu.iolib.wire import split_custom_mode
 
 # What people type -> the PX4 name (QGroundControl's labels and MAVProxy's words).
 ALIASES: dict[str, str] = {
@@ -67,12 +49,7 @@ def normalize(name: str) -> str:
 
 
 def custom_mode(name: str) -> int:
-    main, sub = PX4_MODES[normalize(name)]
-    return (main << 16) | (sub << 24)
-
-
-def split_custom_mode(custom: int) -> tuple[int, int]:
-    return (custom >> 16) & 0xFF, (custom >> 24) & 0xFF
+    return _pack(*PX4_MODES[normalize(name)])
 
 
 def mode_name(custom: int, base_mode: int = MAV_MODE_FLAG_CUSTOM_MODE_ENABLED) -> str:
@@ -83,7 +60,7 @@ def mode_name(custom: int, base_mode: int = MAV_MODE_FLAG_CUSTOM_MODE_ENABLED) -
     for name, (m, s) in PX4_MODES.items():
         if m == main and s == sub:
             return name
-    if main != 4 and main != 3:  # PX4 ignores the sub mode of the non-AUTO main modes
+    if main not in (PX4_MAIN_AUTO, PX4_MAIN_POSCTL):  # PX4 ignores the sub mode of the other main modes
         for name, (m, s) in PX4_MODES.items():
             if m == main and s == 0:
                 return name

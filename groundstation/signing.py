@@ -10,12 +10,11 @@ read everything). pymavlink signs and checks (`link.py`); this module only finds
 
 from __future__ import annotations
 
-import hashlib
 import os
 
 from fcuemu.iolib.files import atomic_write
-from fcuemu.iolib.signing import KEY_LEN, key_from_text as shared_key_from_text
-from fcuemu.iolib.signing import key_from_passphrase  # noqa: F401  (gcs signing --passphrase)
+from fcuemu.iolib.signing import KEY_LEN, fingerprint, key_from_passphrase  # noqa: F401  (for the gcs commands)
+from fcuemu.iolib.signing import key_from_text as shared_key_from_text
 
 
 
@@ -72,7 +71,3 @@ def session_key(arg: str | None, no_signing: bool) -> tuple[bytes | None, str]:
     if os.path.exists(path):
         return read_key_file(path), path
     return None, "none"
-
-
-def fingerprint(key: bytes | None) -> str | None:
-    return hashlib.sha256(key).hexdigest()[:8] if key else None

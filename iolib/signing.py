@@ -3,8 +3,21 @@
 from __future__ import annotations
 
 import hashlib
+import time
+
+from .wire import SIGNING_EPOCH_S
 
 KEY_LEN = 32  # bytes: a MAVLink 2 signing secret key
+
+
+def timestamp_now() -> int:
+    """The host clock as a MAVLink 2 signing timestamp (10 us units since the signing epoch)."""
+    return int(max(0.0, time.time() - SIGNING_EPOCH_S) * 100_000)
+
+
+def fingerprint(key: bytes | None) -> str | None:
+    """A short public name for a key (8 hex digits of its SHA-256), None without a key."""
+    return hashlib.sha256(key).hexdigest()[:8] if key else None
 
 
 def key_from_passphrase(text: str) -> bytes:

@@ -9,14 +9,14 @@ import signal
 import sys
 import time
 
-HIL_BASE_PORT = 4560
+from fcuemu.iolib.wire import HIL_BASE_PORT, MAX_INSTANCES
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--airframe", default="luukkonen", help="stock airframe name or a .toml file")
-    p.add_argument("--instance", default="0", help="N (HIL port 4560+N) or 'auto' (first free N)")
+    p.add_argument("--instance", default="0", help=f"N (HIL port {HIL_BASE_PORT}+N) or 'auto' (first free N)")
     p.add_argument("--hil", default=None, help="HIL link: udp:HOST:PORT (bound here; port 0 = kernel picks) "
-                   "or serial:DEVICE:BAUD; default udp:127.0.0.1:4560+instance")
+                   f"or serial:DEVICE:BAUD; default udp:127.0.0.1:{HIL_BASE_PORT}+instance")
     p.add_argument("--sysid", type=int, default=None, help="MAVLink system id (default 1 + instance)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--home", default="47.397742,8.545594,488.0", help="LAT,LON,ALT_AMSL_M")
@@ -63,7 +63,7 @@ def open_link(args):
         if args.hil:
             return open_hil_transport(args.hil), inst, None
         return udp_server("127.0.0.1", HIL_BASE_PORT + inst), inst, None
-    for inst in range(0, 256):  # bind is the test: whoever binds 4560+N owns instance N
+    for inst in range(MAX_INSTANCES):  # bind is the test: whoever binds HIL_BASE_PORT+N owns instance N
         try:
             claim = udp_server("127.0.0.1", HIL_BASE_PORT + inst)
         except OSError:
@@ -71,7 +71,7 @@ def open_link(args):
         if args.hil:  # a serial HIL link: keep the UDP port bound as the instance's claim
             return open_hil_transport(args.hil), inst, claim
         return claim, inst, None
-    raise OSError("no free instance (ports 4560..4815 all taken)")
+    raise OSError(f"no free instance (ports {HIL_BASE_PORT}..{HIL_BASE_PORT + MAX_INSTANCES - 1} all taken)")
 
 
 def _interrupt(*_):

@@ -15,12 +15,12 @@ re-offers sample 0: vehicle time starts with the firmware, so a run is a functio
 inputs and seed, never of start-up timing. In real-time mode (no lockstep) the physics
 freewheels at speed x wall clock with the latest controls.
 
-Disturbances (scenarios): COMMAND_LONG `SIM_DISTURB_CMD` (MAV_CMD_USER_2 = 31011), param1 =
+Disturbances (scenarios): COMMAND_LONG `SIM_DISTURB_CMD` (iolib.wire, MAV_CMD_USER_2), param1 =
 1 wind (param2..4 = N, E, D m/s, param5 = gust std m/s) or 2 fault (param2 = FAULT_IDS key,
 param3 = value); acked at once.
 
 Time control (PX4 has none; CI users miss it most): COMMAND_LONG `SIM_CONTROL_CMD`
-(MAV_CMD_USER_1 = 31010) on this link, relayed by the fcu from its clients:
+(iolib.wire, MAV_CMD_USER_1) on this link, relayed by the fcu from its clients:
   param1 = 0 run, 1 pause, 2 step param2 periods then pause; param3 = speed factor
   (NaN or < 0 keeps it). The COMMAND_ACK comes when the action is done (for a step:
   once the steps ran and the sim is paused again); its result_param2 is the vehicle
@@ -42,15 +42,9 @@ from pymavlink.dialects.v20 import common as mavlink
 from fcuemu.iolib.fast import Decoder, Encoder
 from fcuemu.iolib.spin import SpinGovernor
 from fcuemu.iolib.transport import UdpIn, open_transport
+from fcuemu.iolib.wire import (DISTURB_FAULT, DISTURB_WIND, FAULT_IDS, SIM_COMPID, SIM_CONTROL_CMD, SIM_DISTURB_CMD,
+                               SIM_PAUSE, SIM_RUN, SIM_STEP)
 
-SIM_CONTROL_CMD = 31010  # MAV_CMD_USER_1: time control
-SIM_DISTURB_CMD = 31011  # MAV_CMD_USER_2: wind / faults (scenarios)
-SIM_RUN, SIM_PAUSE, SIM_STEP = 0, 1, 2
-DISTURB_WIND, DISTURB_FAULT = 1, 2
-# SIM_DISTURB_CMD param2 of a fault -> the plant's fault name (param3 = value).
-FAULT_IDS = {1: "motor1_efficiency", 2: "motor2_efficiency", 3: "motor3_efficiency", 4: "motor4_efficiency",
-             10: "gps_lost", 11: "mag_lost", 12: "baro_lost"}
-SIM_COMPID = 51
 RESEND_S = 0.1
 # Busy-wait this long for the controls before blocking (iolib spin_readable): cheaper than being
 # woken, and the fcu answers within a fraction of it.

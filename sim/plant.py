@@ -16,6 +16,8 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
+from fcuemu.iolib.wire import FAULTS as WIRE_FAULTS
+
 from .airframe import Airframe
 from .battery import Battery, BatteryReading
 from .dynamics import (G0, N_STATE, P, PZ, Q, QW, QX, QY, QZ, R, VX, VY, VZ, W1, W2, W3, W4, Model,
@@ -33,8 +35,7 @@ from .sensors.readings import ACCEL_BITS, BARO_BITS, GYRO_BITS, MAG_BITS, GpsRea
 
 __all__ = ["Plant", "PlantConfig", "Truth", "BatteryReading", "SensorReading", "GpsReading", "FAULTS"]
 
-FAULTS = ("motor1_efficiency", "motor2_efficiency", "motor3_efficiency", "motor4_efficiency",
-          "gps_lost", "mag_lost", "baro_lost")
+FAULTS = tuple(WIRE_FAULTS)  # the faults the plant models, by the names the wire contract gives them
 
 
 @dataclass(frozen=True)

@@ -14,6 +14,9 @@ import signal
 import sys
 import time
 
+from fcuemu.iolib.args import parse_assignments
+from fcuemu.iolib.wire import API_BASE_PORT, GCS_PORT
+
 from .launcher import LaunchError, ProcessGroup
 from .vehicle_spec import DEFAULT_HOME, VehicleSpec, start_vehicle
 
@@ -44,21 +47,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--gcs-link", default=None, metavar="SPEC",
                    help="emulate a telemetry radio on the GCS link, e.g. 'baud=57600,loss=0.1,burst=3,latency=80ms,"
                         "jitter=20ms' or 'sik' (fcu/mavlink/README.md)")
-    p.add_argument("--api-link", default=None, metavar="SPEC", help="the same for the API link (14540+N)")
+    p.add_argument("--api-link", default=None, metavar="SPEC", help=f"the same for the API link ({API_BASE_PORT}+N)")
     p.add_argument("--gcs-serial", type=int, default=None, metavar="BAUD",
                    help="the GCS link over a virtual serial port at BAUD (a radio at that rate); prints the device")
     p.add_argument("--signing-key", default=None, metavar="KEY",
                    help="MAVLink 2 signing on from the start: 64 hex digits or a passphrase")
-
-
-def _parse_set(items) -> dict:
-    out = {}
-    for item in items:
-        name, sep, value = item.partition("=")
-        if not sep:
-            raise SystemExit(f"fcuemu sitl: --set expects NAME=VALUE, got {item!r}")
-        out[name] = value
-    return out
 
 
 def spec_from_args(args) -> VehicleSpec:
@@ -68,7 +61,10 @@ def spec_from_args(args) -> VehicleSpec:
         assert len(home) == 3 and len(wind) == 3
     except (ValueError, AssertionError):
         raise SystemExit("fcuemu sitl: --home and --wind take three comma-separated numbers") from None
-    params = _parse_set(args.set)
+    try:
+        params = parse_assignments(args.set, "--set")
+    except ValueError as e:
+        raise SystemExit(f"fcuemu sitl: {e}") from None
     if args.slow_start:
         params.setdefault("COM_FAST_START", "0")
     return VehicleSpec(airframe=args.airframe, instance=args.instance, seed=args.seed, speed=args.speed,
@@ -84,13 +80,13 @@ def print_connect_info(v) -> None:
     i = v.instance
     print(f"fcuemu: vehicle sysid {v.sysid} ({v.spec.airframe}) ready, instance {i}, "
           f"{'lockstep' if not v.spec.realtime else 'real time'} at speed {v.spec.speed:g}", flush=True)
-    print(f"  mavsdk:  udpin://0.0.0.0:{14540 + i}   (the vehicle sends to 127.0.0.1:{14540 + i})")
+    print(f"  mavsdk:  udpin://0.0.0.0:{API_BASE_PORT + i}   (the vehicle sends to 127.0.0.1:{API_BASE_PORT + i})")
     if v.gcs_device:
         baud = v.spec.gcs_serial_baud
         print(f"  gcs:     gcs --connect {v.gcs_device}:{baud} status   (serial; mavsdk: serial://{v.gcs_device}:{baud},"
               f" MAVProxy: --master {v.gcs_device} --baudrate {baud})")
     elif v.spec.gcs_link:
-        print("  gcs:     gcs status               (listens on udpin:0.0.0.0:14550)")
+        print(f"  gcs:     gcs status               (listens on udpin:0.0.0.0:{GCS_PORT})")
     for name in ("api", "gcs"):
         link = v.fcu_ready["links"].get(name)
         if link and ";" in link["url"]:

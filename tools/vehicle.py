@@ -8,11 +8,11 @@
         print(v.time_s, v.truth(), v.estimate())
 
 Everything goes over MAVLink to the fcu (an extra `udpin` endpoint on a kernel-chosen
-port), which relays the time-control command to the sim: COMMAND_LONG 31010
-(MAV_CMD_USER_1) with param1 = 0 run / 1 pause / 2 step param2 periods, param3 = speed
+port), which relays the time-control command to the sim: COMMAND_LONG SIM_CONTROL_CMD
+(iolib.wire, MAV_CMD_USER_1) with param1 = 0 run / 1 pause / 2 step param2 periods, param3 = speed
 factor (NaN keeps it); the final COMMAND_ACK comes when the action is done and carries
 the vehicle time in ms in result_param2. A mavsdk script can send the same command (see
-README). Disturbances for scenarios: COMMAND_LONG 31011 (sim/link.py).
+README). Disturbances for scenarios: COMMAND_LONG SIM_DISTURB_CMD (iolib.wire).
 
 Pausing never changes a flight: the sim is the clock, and a paused lockstep vehicle
 simply does not advance, so a run stepped in pieces is identical to an uninterrupted one.
@@ -27,12 +27,12 @@ import time
 os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil  # noqa: E402
 
+from fcuemu.iolib.wire import (DISTURB_FAULT, DISTURB_WIND, LINK_CONTROL_CMD, SIM_CONTROL_CMD,  # noqa: E402
+                               SIM_DISTURB_CMD, SIM_PAUSE, SIM_RUN, SIM_STEP)
+
 from .launcher import ProcessGroup  # noqa: E402
 from .vehicle_spec import VehicleSpec, start_vehicle  # noqa: E402
 
-SIM_CONTROL_CMD = 31010
-SIM_DISTURB_CMD = 31011
-LINK_CONTROL_CMD = 31012  # handled by the fcu: an emulated link down / up / its knobs
 CLIENT_SYSID, CLIENT_COMPID = 250, 191
 m = mavutil.mavlink
 _EARTH_R = 6378137.0
@@ -195,12 +195,12 @@ class SimVehicle:
 
     # -- time control -----------------------------------------------------------------------
     def pause(self) -> None:
-        self._sim_control(1)
+        self._sim_control(SIM_PAUSE)
         self.paused = True
         self.time_us = self._last_ack.result_param2 * 1000
 
     def resume(self) -> None:
-        self._sim_control(0)
+        self._sim_control(SIM_RUN)
         self.paused = False
 
     def set_speed(self, factor: float) -> None:
@@ -214,7 +214,7 @@ class SimVehicle:
         # Generous wall budget: n periods at the pacing speed (or, as fast as possible, at >= 2x).
         vehicle_s = n * self.period_us / 1e6
         budget = 10.0 + 1.5 * vehicle_s / (self.spec.speed if self.spec.speed > 0 else 2.0)
-        self._sim_control(2, float(n), timeout_s=budget)
+        self._sim_control(SIM_STEP, float(n), timeout_s=budget)
         self.paused = True
         self.time_us += n * self.period_us
         reported_ms = self._last_ack.result_param2
@@ -248,16 +248,16 @@ class SimVehicle:
     # -- disturbances -------------------------------------------------------------------------
     def set_wind(self, wind_ned_m_s, gust_std_m_s: float = 0.0) -> None:
         n, e, d = wind_ned_m_s
-        if self.command(SIM_DISTURB_CMD, 1, n, e, d, gust_std_m_s) != m.MAV_RESULT_ACCEPTED:
+        if self.command(SIM_DISTURB_CMD, DISTURB_WIND, n, e, d, gust_std_m_s) != m.MAV_RESULT_ACCEPTED:
             raise VehicleError("wind refused")
 
     def set_fault(self, fault_id: int, value: float) -> None:
-        if self.command(SIM_DISTURB_CMD, 2, fault_id, value) != m.MAV_RESULT_ACCEPTED:
+        if self.command(SIM_DISTURB_CMD, DISTURB_FAULT, fault_id, value) != m.MAV_RESULT_ACCEPTED:
             raise VehicleError(f"fault {fault_id} refused")
 
     # -- the communication link (an emulated one: a link spec on the fcu side) --------------------
     def link_index(self, name: str) -> int:
-        """The fcu's number for a link by name (api, gcs, extra0, ...), as COMMAND 31012 wants it."""
+        """The fcu's number for a link by name (api, gcs, extra0, ...), as LINK_CONTROL_CMD wants it."""
         names = list(self.running.fcu_ready["links"])
         if name not in names:
             raise VehicleError(f"no link {name!r} (links: {', '.join(names)})")

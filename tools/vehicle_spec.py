@@ -14,10 +14,12 @@ import sys
 import tempfile
 from dataclasses import dataclass, field
 
+from fcuemu.iolib.args import format_param_value
+from fcuemu.iolib.wire import HIL_BASE_PORT
+
 from .launcher import LaunchError, ProcessGroup
 
 DEFAULT_HOME = (47.397742, 8.545594, 488.0)
-HIL_BASE_PORT = 4560  # PX4's simulator port; the sim of instance N listens on HIL_BASE_PORT + N
 
 
 @dataclass
@@ -98,7 +100,7 @@ def fcu_argv(spec: VehicleSpec, instance: int, hil: str, defaults: str) -> list[
     if spec.params_file:
         a += ["--params", spec.params_file]
     for name, value in spec.param_set.items():
-        a += ["--set", f"{name}={value}"]
+        a += ["--set", f"{name}={format_param_value(value)}"]
     for url in spec.mavlink:
         a += ["--mavlink", url]
     if spec.log_dir:

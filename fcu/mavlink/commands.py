@@ -7,15 +7,13 @@ same result instead of executing it twice. A refusal's reason goes out as STATUS
 
 from __future__ import annotations
 
+from fcuemu.iolib.wire import LINK_CONTROL_CMD
+
 from ..commander.result import OK, CommandResult, UNSUPPORTED, denied, rejected
 from ..modes import mode_by_custom
 from .dialect import mavlink as m
 
 FORCE_MAGIC = 21196
-SIM_CONTROL_CMD = 31010  # MAV_CMD_USER_1: time control, relayed to the sim (see sim/link.py)
-SIM_DISTURB_CMD = 31011  # MAV_CMD_USER_2: wind / faults, relayed to the sim
-SIM_COMMANDS = (SIM_CONTROL_CMD, SIM_DISTURB_CMD)
-LINK_CONTROL_CMD = 31012  # MAV_CMD_USER_3: an emulated link down / up / its knobs (fcu-local, see vehicle.py)
 
 
 def _nan(x: float) -> bool:

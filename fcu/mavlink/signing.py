@@ -33,7 +33,6 @@ key:
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import sys
@@ -41,12 +40,12 @@ import time
 import types
 
 from fcuemu.iolib.files import atomic_write
-from fcuemu.iolib.signing import KEY_LEN, check_signature_keeping_streams, key_from_text as shared_key_from_text
+from fcuemu.iolib.signing import KEY_LEN, check_signature_keeping_streams, fingerprint, timestamp_now
+from fcuemu.iolib.signing import key_from_text as shared_key_from_text
 
 from .dialect import mavlink as m
 
 ALLOWED_UNSIGNED = frozenset({m.MAVLINK_MSG_ID_HEARTBEAT, m.MAVLINK_MSG_ID_RADIO_STATUS})
-SIGNING_EPOCH_S = 1420070400  # timestamps count 10 us since 2015-01-01 00:00 UTC
 SAVE_PERIOD_S = 5.0
 REPORT_PERIOD_S = 5.0
 
@@ -58,14 +57,6 @@ class SigningError(ValueError):
 def key_from_text(text: str) -> bytes:
     """64 hex digits -> those 32 bytes; anything else is a passphrase -> SHA-256(passphrase)."""
     return shared_key_from_text(text, SigningError)
-
-
-def timestamp_now() -> int:
-    return int(max(0.0, time.time() - SIGNING_EPOCH_S) * 100_000)
-
-
-def fingerprint(key: bytes | None) -> str:
-    return hashlib.sha256(key).hexdigest()[:8] if key else "-"
 
 
 class _Link:

@@ -21,10 +21,11 @@ from __future__ import annotations
 import sys
 import time
 
+from fcuemu.iolib.wire import SIM_COMMANDS, SIM_CONTROL_CMD, SIM_STEP
+
 from ..commander.result import ACCEPTED, IN_PROGRESS, UNSUPPORTED, DENIED, CommandResult
 from ..topics import ManualControl
 from . import commands
-from .commands import SIM_COMMANDS, SIM_CONTROL_CMD
 from .dialect import mavlink as m
 from .linkemu import EmulatedTransport, LinkConfig, LinkEmulator, link_spec_for
 from .mission import MissionServer
@@ -197,7 +198,7 @@ class VehicleInterface:
                     self.handle(ep, msgs)
 
     def link_control(self, c) -> CommandResult:
-        """COMMAND_LONG 31012 (commands.LINK_CONTROL_CMD): take an emulated link down / up, or change its knobs.
+        """COMMAND_LONG LINK_CONTROL_CMD (iolib.wire): take an emulated link down / up, or change its knobs.
 
         param1 action: 0 up, 1 down (param3 = for how many vehicle seconds; 0 / NaN = until up),
         2 set loss, burst, latency ms, jitter ms, baud (param3..7), 3 set corrupt, txbuf bytes,
@@ -547,7 +548,7 @@ class VehicleInterface:
         self._sim_requests.append((ep, src, c.command))
         self._forward_to_sim(m.MAVLink_command_long_message(0, 0, c.command, 0, c.param1, c.param2, c.param3,
                                                             c.param4, c.param5, c.param6, c.param7))
-        if c.command == SIM_CONTROL_CMD and c.param1 == 2:  # a step: tell the client it may take a while
+        if c.command == SIM_CONTROL_CMD and c.param1 == SIM_STEP:  # a step: tell the client it may take a while
             self._ack(ep, c.command, IN_PROGRESS, src)
 
     def on_sim_ack(self, ack) -> None:

@@ -1,4 +1,6 @@
-"""Flight modes, one file each (PX4's modes and custom_mode numbers)."""
+"""Flight modes, one file each (PX4's modes; their custom_mode numbers are in iolib.wire)."""
+
+from fcuemu.iolib.wire import PX4_MAIN_AUTO, split_custom_mode
 
 from .hold import Hold
 from .land import Land
@@ -16,11 +18,10 @@ BOOT_MODE = "AUTO.LOITER"
 
 def mode_by_custom(custom_mode: int):
     """The mode class for a PX4 custom_mode value (main << 16 | sub << 24), or None."""
-    main = (custom_mode >> 16) & 0xFF
-    sub = (custom_mode >> 24) & 0xFF
+    main, sub = split_custom_mode(custom_mode)
     for m in MODES.values():
-        if m.main == main and (m.sub == sub or (main != 4 and sub == 0)):
+        if m.main == main and (m.sub == sub or (main != PX4_MAIN_AUTO and sub == 0)):
             return m
-    if main == 4 and sub == 0:  # AUTO without a sub mode: PX4 treats it as Hold
+    if main == PX4_MAIN_AUTO and sub == 0:  # AUTO without a sub mode: PX4 treats it as Hold
         return Hold
     return None

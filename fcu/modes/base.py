@@ -10,11 +10,13 @@ from __future__ import annotations
 
 import math
 
+from fcuemu.iolib.wire import PX4_MODES, custom_mode
+
 from ..topics import NAN, TrajectorySetpoint
 
 
 class Mode:
-    name = "?"
+    name = "?"  # the PX4 mode name; its main / sub numbers come from the wire contract
     main = 0  # PX4 custom main mode
     sub = 0  # PX4 custom sub mode
     needs_attitude = True
@@ -27,12 +29,17 @@ class Mode:
     auto = False  # base_mode AUTO_ENABLED / GUIDED
     position_controlled = True  # the position controller runs (else attitude/rate setpoints)
 
+    def __init_subclass__(cls, **kw):
+        super().__init_subclass__(**kw)
+        if cls.name in PX4_MODES:
+            cls.main, cls.sub = PX4_MODES[cls.name]
+
     def __init__(self, fw):
         self.fw = fw
 
     @property
     def custom_mode(self) -> int:
-        return (self.main << 16) | (self.sub << 24)
+        return custom_mode(self.main, self.sub)
 
     def enter(self, t_us: int) -> None:
         pass

@@ -8,7 +8,6 @@ from .base import Approach, Mode
 
 class Hold(Mode):
     name = "AUTO.LOITER"
-    main, sub = 4, 3
     needs_local = True
     can_arm = True
     auto = True

@@ -8,7 +8,6 @@ from .base import Mode
 
 class Land(Mode):
     name = "AUTO.LAND"
-    main, sub = 4, 6
     needs_local = False  # a vehicle that lost its position must still be able to land
     auto = True
 

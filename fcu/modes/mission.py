@@ -13,7 +13,6 @@ ALT_ACCEPT_M = 0.8  # PX4 NAV_MC_ALT_RAD
 
 class Mission(Mode):
     name = "AUTO.MISSION"
-    main, sub = 4, 4
     needs_local = True
     needs_global = True
     needs_home = True

@@ -32,7 +32,6 @@ class OffboardInput:
 
 class Offboard(Mode):
     name = "OFFBOARD"
-    main, sub = 6, 0
     needs_local = True
     needs_offboard = True
     can_arm = True

@@ -51,7 +51,6 @@ class _Manual(Mode):
 
 class Posctl(_Manual):
     name = "POSCTL"
-    main, sub = 3, 0
     needs_local = True
 
     def update(self, t_us: int, dt: float):
@@ -78,7 +77,6 @@ class Posctl(_Manual):
 
 class Altctl(_Manual):
     name = "ALTCTL"
-    main, sub = 2, 0
     needs_local = False  # altitude from the baro-aided vertical estimate
 
     def update(self, t_us: int, dt: float):

@@ -8,7 +8,6 @@ from .base import Approach, Mode
 
 class Rtl(Mode):
     name = "AUTO.RTL"
-    main, sub = 4, 5
     needs_local = True
     needs_global = True
     needs_home = True

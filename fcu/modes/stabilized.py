@@ -16,7 +16,6 @@ from .posctl import _Manual, _deadband
 
 class Stabilized(_Manual):
     name = "STABILIZED"
-    main, sub = 7, 0
     position_controlled = False
 
     def update(self, t_us: int, dt: float):
@@ -37,4 +36,3 @@ class Stabilized(_Manual):
 
 class Manual(Stabilized):
     name = "MANUAL"
-    main, sub = 1, 0

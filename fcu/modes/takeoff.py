@@ -8,7 +8,6 @@ from .base import Approach, Mode
 
 class Takeoff(Mode):
     name = "AUTO.TAKEOFF"
-    main, sub = 4, 2
     needs_local = True
     needs_home = True
     can_arm = True

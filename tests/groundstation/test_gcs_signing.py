@@ -9,7 +9,8 @@ import pytest
 from pymavlink.dialects.v20 import common as m
 
 from fcuemu.groundstation import cli, dashboard, signing
-from fcuemu.groundstation.link import Link, signing_timestamp_now
+from fcuemu.groundstation.link import Link
+from fcuemu.iolib.signing import timestamp_now
 
 KEY = bytes(range(32))
 
@@ -68,7 +69,7 @@ class SigningPeer:
         self.mav = m.MAVLink(None, srcSystem=7, srcComponent=1)
         self.mav.signing.secret_key = key
         self.mav.signing.sign_outgoing = True
-        self.mav.signing.timestamp = signing_timestamp_now()
+        self.mav.signing.timestamp = timestamp_now()
 
     def frame(self, msg):
         buf = msg.pack(self.mav)

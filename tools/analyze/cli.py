@@ -21,6 +21,8 @@ import sys
 
 import numpy as np
 
+from fcuemu.iolib.args import parse_assignments
+
 from .experiments import AXES, AXIS_DEFAULTS, CONTROLLERS, INTEGRAL_PARAMS, StepConfig, resolve_airframe, run_step
 from .report import Report, fmt_complex, pyplot
 
@@ -91,11 +93,10 @@ def load_params_file(path: str) -> dict:
 
 def extra_params(args) -> dict:
     out = load_params_file(args.params) if getattr(args, "params", None) else {}
-    for item in getattr(args, "set", []):
-        name, sep, value = item.partition("=")
-        if not sep:
-            raise SystemExit(f"fcuemu analyze: --set expects NAME=VALUE, got {item!r}")
-        out[name] = float(value) if any(c in value for c in ".eE") else int(value)
+    try:
+        out.update(parse_assignments(getattr(args, "set", []), "--set"))
+    except ValueError as e:
+        raise SystemExit(f"fcuemu analyze: {e}") from None
     return out
 
 

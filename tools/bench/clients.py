@@ -6,6 +6,8 @@ import asyncio
 import math
 import time
 
+from fcuemu.iolib.wire import API_BASE_PORT
+
 from ..launcher import ProcessGroup
 from ..vehicle_spec import VehicleSpec, start_vehicle
 
@@ -33,7 +35,7 @@ def mavsdk_connect_to_armable(connect_after_ready_s: float = 0.0, timeout_s: flo
             cfg = Configuration.create_with_component_type(ComponentType.GROUND_STATION)
             async with Mavsdk(cfg) as m:
                 t_connect = time.monotonic()
-                await m.add_any_connection(f"udpin://0.0.0.0:{14540 + v.instance}")
+                await m.add_any_connection(f"udpin://0.0.0.0:{API_BASE_PORT + v.instance}")
                 system = await m.first_autopilot(timeout_s=timeout_s)
                 t_found = time.monotonic()
                 async for h in TelemetryAsync(system).subscribe_health():
@@ -75,7 +77,7 @@ def first_heartbeat(instance: int = 37) -> dict:
     from pymavlink.dialects.v20 import common as m
 
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    sock.bind(("127.0.0.1", 14540 + instance))
+    sock.bind(("127.0.0.1", API_BASE_PORT + instance))
     sock.settimeout(10.0)
     parser = m.MAVLink(None)
     t0 = time.monotonic()

@@ -6,6 +6,8 @@ import socket
 import threading
 import time
 
+from fcuemu.iolib.wire import API_BASE_PORT
+
 from ..scenario import load
 from ..scenario.drivers import MilDriver
 from ..scenario.runner import ScenarioRunner
@@ -13,7 +15,7 @@ from ..vehicle_spec import VehicleSpec
 
 
 class _Listener:
-    """A client listening where PX4's API link sends (127.0.0.1:14540+i), counting what arrives."""
+    """A client listening where PX4's API link sends (127.0.0.1:API_BASE_PORT+i), counting what arrives."""
 
     def __init__(self, port: int):
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -52,7 +54,7 @@ def lockstep_rtf(seconds: float = 60.0, link: str = "udp", instance: str = "auto
     listener = None
     with SimVehicle(spec) as v:
         try:
-            listener = _Listener(14540 + v.running.instance)
+            listener = _Listener(API_BASE_PORT + v.running.instance)
             v.run_for(1.0)
             v.command(m.MAV_CMD_COMPONENT_ARM_DISARM, 1)
             v.command(m.MAV_CMD_NAV_TAKEOFF)

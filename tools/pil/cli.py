@@ -14,6 +14,8 @@ import os
 import sys
 import time
 
+from fcuemu.iolib.args import parse_assignments
+
 from ..scenario import ScenarioError, list_builtin, load
 
 
@@ -35,13 +37,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _parse_sets(items) -> dict:
-    out = {}
-    for item in items:
-        name, sep, value = item.partition("=")
-        if not sep:
-            raise SystemExit(f"fcuemu pil: --pil-set expects NAME=VALUE, got {item!r}")
-        out[name] = float(value) if any(c in value for c in ".eE") else int(value)
-    return out
+    try:
+        return parse_assignments(items, "--pil-set")
+    except ValueError as e:
+        raise SystemExit(f"fcuemu pil: {e}") from None
 
 
 def run_scenario(name: str, *, link="udp", seed=None, airframe=None, speeds=(0.0,), report_dir=None,

@@ -16,13 +16,13 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from fcuemu.fcu.mavlink.offboard import OffboardHandler
 from fcuemu.fcu.mission.store import MissionItem
+from fcuemu.iolib.steplog import read as read_steplog
+from fcuemu.iolib.wire import FAULTS
 
 from ..mil import MilVehicle, Wire
-from fcuemu.iolib.steplog import read as read_steplog
 from ..vehicle import SimVehicle, VehicleError, attitude_target_args, local_ned_target_args
 from ..vehicle_spec import VehicleSpec
 from .format import Scenario
-from .runner import FAULTS
 
 
 class MilDriver:
@@ -101,7 +101,7 @@ class PilDriver:
                                    api_link=False, gcs_link=False)
         spec.airframe, spec.seed, spec.home, spec.noise = sc.airframe, sc.seed, sc.home, sc.noise
         spec.wind_ned_m_s, spec.gust_std_m_s, spec.log_dir = sc.wind_ned_m_s, sc.gust_std_m_s, self.log_dir
-        spec.param_set = {**spec.param_set, **{k: _fmt(v) for k, v in p.items()}}
+        spec.param_set = {**spec.param_set, **p}
         self.v = SimVehicle(spec, start_paused=True)
         self.v.start()
         self._texts = []
@@ -158,6 +158,3 @@ class PilDriver:
         return {name: c.summary for name, c in self.v.group.children.items()}
 
 
-def _fmt(v) -> str:
-    """A --set value that parses back to the same type and bits (ints plain, floats by repr)."""
-    return str(int(v)) if isinstance(v, (bool, int)) else repr(float(v))

@@ -14,16 +14,14 @@ from dataclasses import dataclass, field
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from fcuemu.iolib.wire import FAULTS, PX4_MODES
+
 from .format import Scenario, ScenarioError
 from .trajectories import TRAJECTORIES
 
 STREAM_PERIOD_US = 100_000  # offboard setpoints at 10 Hz (vehicle time)
 STREAMING = ("offboard", "trajectory", "attitude")  # actions whose setpoint is re-sent until replaced
 REF_AXES = ("x", "y", "z", "roll", "pitch", "yaw")
-MODES = {"MANUAL": (1, 0), "ALTCTL": (2, 0), "POSCTL": (3, 0), "AUTO.TAKEOFF": (4, 2), "AUTO.LOITER": (4, 3),
-         "AUTO.MISSION": (4, 4), "AUTO.RTL": (4, 5), "AUTO.LAND": (4, 6), "OFFBOARD": (6, 0), "STABILIZED": (7, 0)}
-FAULTS = {"motor1_efficiency": 1, "motor2_efficiency": 2, "motor3_efficiency": 3, "motor4_efficiency": 4,
-          "gps_lost": 10, "mag_lost": 11, "baro_lost": 12}
 NAN = math.nan
 _EARTH_R = 6378137.0
 # SET_POSITION_TARGET_LOCAL_NED type_mask: ignore acceleration and yaw rate; position + velocity + yaw used.
@@ -58,9 +56,9 @@ class ScenarioRunner:
 
     # -- inputs -----------------------------------------------------------------------------------
     def _mode(self, name: str) -> int:
-        if name not in MODES:
+        if name not in PX4_MODES:
             raise ScenarioError(f"unknown mode {name!r}")
-        main, sub = MODES[name]
+        main, sub = PX4_MODES[name]
         return self.d.command(mavlink.MAV_CMD_DO_SET_MODE, 1, main, sub)
 
     def _send_stream(self, t_us: int) -> None:

@@ -2,7 +2,7 @@
 
 `v` is the VehicleInterface (v.fw = the Firmware, v.time_boot_ms(), v.utc_us()).
 A module may return None when it has nothing to say (e.g. HOME_POSITION before home is set).
-Default rates follow PX4's MAVLink modes: ONBOARD on the API link (14540+i, what
+Default rates follow PX4's MAVLink modes: ONBOARD on the API link (API_BASE_PORT+i, what
 mavsdk scripts see), NORMAL on the GCS link and extra endpoints. Rates are in
 vehicle time, as PX4's are in its (lockstep) time.
 """

@@ -1,0 +1,43 @@
+"""pymavlink's .tlog: per frame an 8-byte big-endian time (microseconds since the Unix epoch), then the frame.
+
+One writer for every program. The clock is the caller's: the fcu stamps frames with vehicle
+time (plus its fixed --utc-start), so a lockstep run's log does not depend on the wall
+clock; the ground station stamps them with the wall clock. Writes are serialised, since a
+ground station writes from its receiver thread and its main thread.
+"""
+
+from __future__ import annotations
+
+import os
+import struct
+import threading
+import time
+
+_STAMP = struct.Struct(">Q").pack
+
+
+def wall_clock_us() -> int:
+    return int(time.time() * 1e6)
+
+
+class TlogWriter:
+    def __init__(self, path: str, clock_us=wall_clock_us):
+        os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+        self.path = path
+        self._clock_us = clock_us
+        self._f = open(path, "wb", buffering=1 << 16)
+        self._lock = threading.Lock()
+
+    def write(self, frame: bytes, t_us: int | None = None) -> None:
+        stamp = _STAMP(self._clock_us() if t_us is None else t_us)
+        with self._lock:
+            if self._f is not None:
+                self._f.write(stamp + bytes(frame))
+
+    __call__ = write
+
+    def close(self) -> None:
+        with self._lock:
+            if self._f is not None:
+                self._f.close()
+                self._f = None
