@@ -9,17 +9,8 @@ the two wins, as a conservative pilot would read it.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
-
-@dataclass(slots=True)
-class BatteryState:
-    valid: bool = False
-    voltage_v: float = math.nan
-    current_a: float = 0.0
-    consumed_mah: float = 0.0
-    remaining: float = 1.0  # 0..1
-    time_us: int = -1
+from .topics import BatterySample, BatteryState
 
 
 class BatteryEstimator:
@@ -28,13 +19,14 @@ class BatteryEstimator:
         self.state = BatteryState()
         self._filtered_v = None
 
-    def update(self, sample) -> BatteryState:
+    def update(self, sample: BatterySample) -> BatteryState:
+        """The new state after `sample` (stamped with the time it belongs to)."""
         p = self.params
         s = self.state
         if not math.isfinite(sample.voltage_v):
             return s
         dt = 0.0 if s.time_us < 0 else max(0.0, (sample.time_us - s.time_us) / 1e6)
-        s.consumed_mah += max(0.0, sample.current_a) * dt / 3.6
+        consumed_mah = s.consumed_mah + max(0.0, sample.current_a) * dt / 3.6
         cells = p["BAT_N_CELLS"]
         v_oc = sample.voltage_v + sample.current_a * p["BAT_R_INTERNAL"]
         self._filtered_v = v_oc if self._filtered_v is None else self._filtered_v + 0.1 * (v_oc - self._filtered_v)
@@ -43,10 +35,6 @@ class BatteryEstimator:
         by_voltage = min(1.0, max(0.0, by_voltage))
         remaining = by_voltage
         if p["BAT_CAPACITY"] > 0:
-            remaining = min(remaining, max(0.0, 1.0 - s.consumed_mah / p["BAT_CAPACITY"]))
-        s.valid = True
-        s.voltage_v = sample.voltage_v
-        s.current_a = sample.current_a
-        s.remaining = remaining
-        s.time_us = sample.time_us
-        return s
+            remaining = min(remaining, max(0.0, 1.0 - consumed_mah / p["BAT_CAPACITY"]))
+        self.state = BatteryState(True, sample.voltage_v, sample.current_a, consumed_mah, remaining, sample.time_us)
+        return self.state

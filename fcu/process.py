@@ -25,21 +25,22 @@ import signal
 import sys
 import time
 
+from fcuemu.iolib.args import parse_assignments
+from fcuemu.iolib.fast import Decoder, Encoder
+from fcuemu.iolib.spin import SpinGovernor
+from fcuemu.iolib.tlog import TlogWriter
+from fcuemu.iolib.transport import TransportError
 from fcuemu.iolib.wire import API_BASE_PORT, GCS_PORT, HIL_BASE_PORT, SIM_COMMANDS
+
 from .core import Firmware
 from .mavlink.dialect import mavlink
 from .mavlink.endpoint import Endpoint
-from .mavlink.linkemu import LinkConfig
 from .mavlink.hil import battery_from_hil, gps_from_hil, sensor_from_fields, sensor_from_hil
-from fcuemu.iolib.transport import TransportError
+from .mavlink.linkemu import LinkConfig
 from .mavlink.vehicle import VehicleInterface
 from .params import ParamError, ParamRegistry
-
-from fcuemu.iolib.fast import Decoder, Encoder
-from fcuemu.iolib.tlog import TlogWriter
-from fcuemu.iolib.args import parse_assignments
-from fcuemu.iolib.spin import SpinGovernor
 from .scheduler import Scheduler
+from .tasks import CONTROL_HZ, add_tasks
 
 EXIT_PEER_LOST = 3
 HOUSEKEEPING_S = 0.25
@@ -112,9 +113,6 @@ class FcuProcess:
             # Vehicle time (plus the fixed --utc-start): a lockstep run's log does not depend on the wall clock.
             self.tlog = TlogWriter(os.path.join(self.log_dir, "fcu.tlog"), self._utc_us)
         self.fw = Firmware(self.params, use_truth=args.truth)
-        self.sched = Scheduler(250.0)
-        self.fw.add_tasks(self.sched)
-        self.sched.add("hil_out", 250, 60, self._task_hil_out)
         # Links.
         hil_url = args.hil or f"udpout:127.0.0.1:{HIL_BASE_PORT + args.instance}"
         # Point to point: only the simulator's datagrams count as HIL data (peer-loss detection).
@@ -134,14 +132,19 @@ class FcuProcess:
         self.vehicle = VehicleInterface(self.fw, links, sysid=self.sysid, airframe=args.airframe_name,
                                         forward_to_sim=self._forward_to_sim, clock_utc_us=self._utc_us,
                                         onboard_links={"api"}, link_config=LinkConfig.from_args(args))
-        self.vehicle.add_tasks(self.sched)
         self.steplog = None
         if self.log_dir:
             from fcuemu.iolib.steplog import StepLog
 
             self.steplog = StepLog(os.path.join(self.log_dir, "fcu_steps.bin"), self.fw.LOG_COLUMNS,
                                    {"sysid": self.sysid, "airframe": args.airframe_name})
-            self.sched.add("log", 250, 30, self._task_log)
+        # The schedule: the task table's core tasks (the firmware) and shell tasks (this process).
+        self.sched = Scheduler(CONTROL_HZ)
+        functions = {**self.fw.tasks(), **self.vehicle.tasks(), "hil_out": self._task_hil_out}
+        if self.steplog is not None:
+            functions["log"] = self._task_log
+        add_tasks(self.sched, functions)
+        self.vehicle.sched = self.sched
         self.last_sensor_t = -1
         self.last_controls_bytes = None
         self.last_hil_rx = None  # wall time of the simulator's last datagram; None: not heard yet
@@ -249,7 +252,7 @@ class FcuProcess:
         self.hil.send(msg)
 
     def _task_hil_out(self, t_us: int) -> None:
-        out = self.fw.outputs
+        out = self.fw.bus.actuator_outputs
         c = out.controls
         controls = [c[0], c[1], c[2], c[3], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
         mode = (_ARMED | _CUSTOM) if out.armed else _CUSTOM

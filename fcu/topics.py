@@ -1,9 +1,10 @@
-"""Typed data passed between firmware tasks (PX4's uORB topics, in spirit).
+"""Typed data passed between firmware tasks (PX4's uORB topics), and the bus that holds the latest of each.
 
-Frames and units are in the field names: world NED, body FRD, quaternions
-scalar-first (w, x, y, z), SI units unless the name says otherwise.
-Topics are plain slotted dataclasses; a task publishes a new instance, it never
-mutates one it received.
+Frames and units are in the field names: world NED, body FRD, quaternions scalar-first
+(w, x, y, z), SI units unless the name says otherwise. Every topic is a frozen, slotted
+dataclass: a task publishes a new instance (``bus.estimate = Estimate(...)``), it never
+changes one it received. Which task reads and writes which topic is declared in
+``fcu/tasks.py`` (and checked by tests/fcu/test_tasks.py).
 """
 
 from __future__ import annotations
@@ -13,6 +14,10 @@ from dataclasses import dataclass
 Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]
 
+NAN = float("nan")
+_Q_LEVEL: Quat = (1.0, 0.0, 0.0, 0.0)
+_ZERO: Vec3 = (0.0, 0.0, 0.0)
+
 # HIL_SENSOR.fields_updated bits (MAVLink HIL_SENSOR_UPDATED_FLAGS)
 ACCEL_BITS = 0x7
 GYRO_BITS = 0x38
@@ -21,7 +26,8 @@ BARO_BITS = 0x1A00  # abs pressure, pressure alt, temperature
 RESET_BIT = 1 << 31
 
 
-@dataclass(slots=True)
+# -- inputs: what the links deliver ------------------------------------------------------------
+@dataclass(frozen=True, slots=True)
 class SensorSample:
     """One HIL_SENSOR message, as the firmware sees it (float32 on the wire)."""
 
@@ -35,7 +41,15 @@ class SensorSample:
     fields_updated: int
 
 
-@dataclass(slots=True)
+@dataclass(frozen=True, slots=True)
+class SensorTimes:
+    """When the magnetometer and the barometer last delivered (vehicle time; -1: never)."""
+
+    mag_us: int = -1
+    baro_us: int = -1
+
+
+@dataclass(frozen=True, slots=True)
 class GpsSample:
     """One HIL_GPS message."""
 
@@ -50,7 +64,7 @@ class GpsSample:
     satellites: int
 
 
-@dataclass(slots=True)
+@dataclass(frozen=True, slots=True)
 class BatterySample:
     """Battery voltage/current as measured (BATTERY_STATUS from the sim's power module)."""
 
@@ -59,19 +73,43 @@ class BatterySample:
     current_a: float
 
 
-@dataclass(slots=True)
+@dataclass(frozen=True, slots=True)
+class ManualControl:
+    """Pilot sticks (MANUAL_CONTROL), normalized: x pitch fwd +, y roll right +, z throttle 0..1, r yaw right +."""
+
+    time_us: int
+    x: float
+    y: float
+    z: float
+    r: float
+
+
+@dataclass(frozen=True, slots=True)
+class OffboardSetpoint:
+    """The latest external setpoint (a TrajectorySetpoint, or an attitude / rates setpoint) and when it came."""
+
+    time_us: int = -1
+    count: int = 0
+    setpoint: object = None
+
+    def fresh(self, t_us: int, timeout_s: float) -> bool:
+        return self.time_us >= 0 and (t_us - self.time_us) <= timeout_s * 1e6
+
+
+# -- estimator ------------------------------------------------------------------------------------
+@dataclass(frozen=True, slots=True)
 class Estimate:
     """The estimator's output: everything the controllers may use about the vehicle."""
 
-    time_us: int
-    q_wxyz: Quat
-    rates_frd_rad_s: Vec3
-    roll_rad: float
-    pitch_rad: float
-    yaw_rad: float
-    pos_ned_m: Vec3
-    vel_ned_m_s: Vec3
-    accel_ned_m_s2: Vec3 = (0.0, 0.0, 0.0)
+    time_us: int = 0
+    q_wxyz: Quat = _Q_LEVEL
+    rates_frd_rad_s: Vec3 = _ZERO
+    roll_rad: float = 0.0
+    pitch_rad: float = 0.0
+    yaw_rad: float = 0.0
+    pos_ned_m: Vec3 = _ZERO
+    vel_ned_m_s: Vec3 = _ZERO
+    accel_ned_m_s2: Vec3 = _ZERO
     # Reference (origin of the local NED frame), valid once global_valid.
     ref_lat_deg: float = 0.0
     ref_lon_deg: float = 0.0
@@ -79,28 +117,75 @@ class Estimate:
     attitude_valid: bool = False
     local_valid: bool = False
     global_valid: bool = False
-    # Height of the local origin above mean sea level and distance to ground.
-    dist_bottom_m: float = 0.0
+    dist_bottom_m: float = 0.0  # distance to the ground
     eph_m: float = 99.0
     epv_m: float = 99.0
 
 
-@dataclass(slots=True)
-class ActuatorOutputs:
-    """What the firmware sends to the motors (HIL_ACTUATOR_CONTROLS)."""
+@dataclass(frozen=True, slots=True)
+class BatteryState:
+    """The battery as the firmware estimates it (PX4 battery_status)."""
+
+    valid: bool = False
+    voltage_v: float = NAN
+    current_a: float = 0.0
+    consumed_mah: float = 0.0
+    remaining: float = 1.0  # 0..1
+    time_us: int = -1
+
+
+# -- commander ------------------------------------------------------------------------------------
+@dataclass(frozen=True, slots=True)
+class Home:
+    """The home position (PX4 home_position); `version` counts the times it was set."""
+
+    valid: bool = False
+    lat_deg: float = 0.0
+    lon_deg: float = 0.0
+    alt_amsl_m: float = 0.0
+    pos_ned_m: Vec3 = _ZERO
+    yaw_rad: float = 0.0
+    version: int = 0
+
+
+@dataclass(frozen=True, slots=True)
+class VehicleStatus:
+    """What the commander decided (PX4 vehicle_status + vehicle_land_detected + the health report).
+
+    Published whenever one of these changes (a command, a failsafe, the land detector) and at
+    every commander tick.
+    """
+
+    time_us: int = 0
+    armed: bool = False
+    armed_since_us: int = -1
+    mode_name: str = ""
+    custom_mode: int = 0
+    auto: bool = False            # an autonomous mode (base_mode AUTO_ENABLED)
+    manual_input: bool = False    # the pilot's sticks fly it (base_mode MANUAL_INPUT_ENABLED)
+    in_mission: bool = False      # the mission mode (MISSION_CURRENT.mission_mode)
+    landed: bool = True
+    landed_since_us: int = 0
+    landed_state: int = 1         # MAV_LANDED_STATE
+    failsafe: str | None = None
+    terminated: bool = False
+    prearm_ok: bool = False
+    health: int = 0               # MAV_SYS_STATUS_SENSOR bits of what is healthy
+
+
+@dataclass(frozen=True, slots=True)
+class StatusEvent:
+    """A human-readable event for the ground (becomes a STATUSTEXT)."""
 
     time_us: int
-    controls: tuple[float, ...]  # motor commands 0..1, PX4 motor order
-    armed: bool
-    lockstep: bool = True
+    severity: int  # MAV_SEVERITY: 0 emergency .. 6 info
+    text: str
 
 
-NAN = float("nan")
-
-
-@dataclass(slots=True)
+# -- setpoints (PX4 topic in each docstring) -----------------------------------------------------
+@dataclass(frozen=True, slots=True)
 class TrajectorySetpoint:
-    """What the flight modes ask of the position controller (PX4's trajectory_setpoint).
+    """PX4 trajectory_setpoint: what the flight modes ask of the position controller.
 
     NaN means "not controlled": position NaN + velocity set = velocity control, etc.
     """
@@ -113,31 +198,7 @@ class TrajectorySetpoint:
     yawspeed_rad_s: float = NAN
 
 
-@dataclass(slots=True)
-class ManualControl:
-    """Pilot sticks (MANUAL_CONTROL), normalized: x pitch fwd +, y roll right +, z throttle 0..1, r yaw right +."""
-
-    time_us: int
-    x: float
-    y: float
-    z: float
-    r: float
-
-
-@dataclass(slots=True)
-class StatusEvent:
-    """A human-readable event for the ground (becomes a STATUSTEXT)."""
-
-    time_us: int
-    severity: int  # MAV_SEVERITY: 0 emergency .. 6 info
-    text: str
-
-
-# --- control setpoints (appended by the control-laws work; PX4 topic in each docstring) ---
-# (the position controller's input is TrajectorySetpoint above)
-
-
-@dataclass(slots=True)
+@dataclass(frozen=True, slots=True)
 class AttitudeSetpoint:
     """PX4 vehicle_attitude_setpoint: desired attitude and normalized thrust (body FRD;
     a multicopter's thrust_body is (0, 0, -collective), collective 0..1)."""
@@ -148,7 +209,7 @@ class AttitudeSetpoint:
     yaw_sp_move_rate_rad_s: float = 0.0  # yaw-rate feed-forward about the world z axis
 
 
-@dataclass(slots=True)
+@dataclass(frozen=True, slots=True)
 class RatesSetpoint:
     """PX4 vehicle_rates_setpoint: body rates and normalized thrust."""
 
@@ -157,17 +218,45 @@ class RatesSetpoint:
     thrust_body: Vec3
 
 
-@dataclass(slots=True)
+@dataclass(frozen=True, slots=True)
 class TorqueThrustSetpoint:
     """PX4 vehicle_torque_setpoint + vehicle_thrust_setpoint, normalized (the allocator's
     input: unit torque is about the full differential authority, see fcu/control/mixer.py)."""
 
+    time_us: int = 0
+    torque_norm: Vec3 = _ZERO
+    thrust_norm: float = 0.0  # collective, 0..1
+
+
+@dataclass(frozen=True, slots=True)
+class ControlMode:
+    """PX4 vehicle_control_mode, the part a multicopter needs: whether this tick's setpoint goes
+    through the position controller (else the mode gave an attitude or rates setpoint)."""
+
+    time_us: int = 0
+    position_enabled: bool = True
+
+
+@dataclass(frozen=True, slots=True)
+class TakeoffStatus:
+    """PX4's takeoff state (fcu/control/takeoff.py): DISARMED, GROUND (armed, idling) or FLIGHT."""
+
+    time_us: int = 0
+    state: int = 0
+    armed_since_us: int = -1  # the arming this state belongs to
+
+
+@dataclass(frozen=True, slots=True)
+class ActuatorOutputs:
+    """What the firmware sends to the motors (HIL_ACTUATOR_CONTROLS)."""
+
     time_us: int
-    torque_norm: Vec3
-    thrust_norm: Vec3
+    controls: tuple[float, ...]  # motor commands 0..1, PX4 motor order
+    armed: bool
+    lockstep: bool = True
 
 
-@dataclass(slots=True)
+@dataclass(frozen=True, slots=True)
 class AllocatorStatus:
     """PX4 control_allocator_status: what the allocation could not deliver."""
 
@@ -179,3 +268,34 @@ class AllocatorStatus:
     saturation_positive: tuple[bool, bool, bool]   # per axis: more is impossible
     saturation_negative: tuple[bool, bool, bool]   # per axis: less is impossible
     actuator_saturation: tuple[int, ...] = ()       # per motor: +1 upper, -1 lower, 0 none
+
+
+IDLE_OUTPUTS = ActuatorOutputs(0, (0.0, 0.0, 0.0, 0.0), False)
+
+
+class Bus:
+    """The latest instance of every topic (PX4's uORB, one instance each): tasks read and publish here."""
+
+    __slots__ = ("sensor", "sensor_times", "gps", "truth", "manual_control", "offboard_setpoint", "estimate",
+                 "estimator_status", "battery", "home", "vehicle_status", "control_mode",
+                 "trajectory_setpoint", "attitude_setpoint", "takeoff_status", "torque_setpoint", "rates_setpoint", "actuator_outputs")
+
+    def __init__(self):
+        self.sensor: SensorSample | None = None
+        self.sensor_times = SensorTimes()
+        self.gps: GpsSample | None = None
+        self.truth = None  # HIL_STATE_QUATERNION (debug only: --truth, and logs)
+        self.manual_control = ManualControl(-1, 0.0, 0.0, 0.5, 0.0)
+        self.offboard_setpoint = OffboardSetpoint()
+        self.estimate = Estimate()
+        self.estimator_status = None  # EstimatorStatus (fcu/estimator/estimator.py)
+        self.battery = BatteryState()
+        self.home = Home()
+        self.vehicle_status = VehicleStatus()
+        self.control_mode = ControlMode()
+        self.trajectory_setpoint = TrajectorySetpoint()
+        self.attitude_setpoint: AttitudeSetpoint | RatesSetpoint | None = None
+        self.takeoff_status = TakeoffStatus()
+        self.torque_setpoint = TorqueThrustSetpoint()
+        self.rates_setpoint: RatesSetpoint | None = None  # what the attitude law asks of the rate loop
+        self.actuator_outputs = IDLE_OUTPUTS

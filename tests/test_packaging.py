@@ -2,6 +2,7 @@
 
 import os
 import pathlib
+import shutil
 import subprocess
 import sys
 import zipfile
@@ -15,8 +16,13 @@ DATA = (".toml", ".md")
 
 @pytest.fixture(scope="module")
 def wheel(tmp_path_factory) -> pathlib.Path:
+    """Built from a copy of the tree: a build leaves a build/ folder behind, and an old one would leak
+    modules that no longer exist into the next wheel."""
+    src = tmp_path_factory.mktemp("src") / "fcuemu"
+    shutil.copytree(ROOT, src, ignore=shutil.ignore_patterns(".git", ".venv", "build", "dist", "*.egg-info",
+                                                             "__pycache__", ".pytest_cache"))
     out = tmp_path_factory.mktemp("wheel")
-    r = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(out), str(ROOT)],
+    r = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(out), str(src)],
                        capture_output=True, text=True, timeout=240)
     assert r.returncode == 0, r.stderr[-2000:]
     (path,) = out.glob("fcuemu-*.whl")
@@ -40,10 +46,12 @@ def test_wheel_holds_exactly_one_top_level_package(wheel):
     assert zipfile.ZipFile(wheel).read(f"{meta}/top_level.txt").decode().split() == ["fcuemu"]
 
 
-def test_wheel_holds_every_module_and_data_file(wheel):
-    names = set(zipfile.ZipFile(wheel).namelist())
+def test_wheel_holds_every_module_and_data_file_and_nothing_else(wheel):
+    names = {n for n in zipfile.ZipFile(wheel).namelist() if not n.startswith(wheel.name.split("-py")[0])}
     missing = sorted(_tree_files() - names)
     assert not missing, "left out of the wheel (add the package to pyproject.toml):\n" + "\n".join(missing)
+    extra = sorted(names - _tree_files())
+    assert not extra, "in the wheel but not in the tree:\n" + "\n".join(extra)
 
 
 def test_wheel_commands_point_into_fcuemu(wheel):

@@ -27,6 +27,7 @@ from fcuemu.fcu.mavlink import commands as fcu_commands
 from fcuemu.fcu.mavlink.hil import battery_from_hil, gps_from_hil, sensor_from_hil
 from fcuemu.fcu.params import ParamRegistry
 from fcuemu.fcu.scheduler import Scheduler
+from fcuemu.fcu.tasks import CORE, add_tasks
 from fcuemu.sim.airframe import Airframe, load_airframe
 from fcuemu.sim.link import STATE_LOG_COLUMNS, battery_fields, hil_gps_fields, hil_sensor_fields
 from fcuemu.sim.plant import Plant, PlantConfig
@@ -112,7 +113,7 @@ class MilVehicle:
             self.params.set(name, value)
         self.fw = Firmware(self.params)
         self.sched = Scheduler(1e6 / CONTROL_PERIOD_US, profile=False)  # MIL needs no execution profile
-        self.fw.add_tasks(self.sched)
+        add_tasks(self.sched, self.fw.tasks(), owners=(CORE,))
         self.truth_every = max(1, int(round(1e6 / truth_rate_hz / CONTROL_PERIOD_US))) if truth_rate_hz > 0 else 0
         self.battery_every = max(1, int(round(1e6 / battery_rate_hz / CONTROL_PERIOD_US)))
         self.q = f32 if quantize else _same
@@ -124,7 +125,6 @@ class MilVehicle:
         self.log = log
         self.sim_rows: list = []
         self.fcu_rows: list = []
-        self._cmd_target = SimpleNamespace(fw=self.fw)
 
     # -- time ---------------------------------------------------------------------
     @property
@@ -141,7 +141,7 @@ class MilVehicle:
         s = sensor_from_hil(self._hil_sensor(*hil_sensor_fields(p.sample_sensors())))
         fw.on_sensor(s)
         self.sched.run(s.time_us)
-        out = fw.outputs
+        out = fw.bus.actuator_outputs
         if out.armed:
             c = out.controls
             q = self.q
@@ -157,8 +157,7 @@ class MilVehicle:
                                   1.0 if out.armed else 0.0))
             self.fcu_rows.append(fw.log_row())
         if fw.events:
-            self.events.extend(fw.events)
-            fw.events.clear()
+            self.events.extend(fw.take_events())
 
     def run_to(self, t_us: int) -> None:
         while self.plant.time_us < t_us:
@@ -177,7 +176,7 @@ class MilVehicle:
         handler = fcu_commands.HANDLERS.get(command)
         if handler is None:
             return mavlink.MAV_RESULT_UNSUPPORTED
-        return handler(self._cmd_target, c, self.fw.time_us).code
+        return handler(self.fw, c, self.fw.time_us).code
 
     def set_param(self, name: str, value) -> None:
         self.params.set(name, value)

@@ -1,42 +1,35 @@
 """The commander: arming state machine, flight-mode switching, home, landed state, failsafes.
 
-Everything the outside world asks of the vehicle (MAVLink commands, a MIL
-scenario) comes through these methods and gets a CommandResult with the reason
-for a refusal, which the MAVLink layer also sends as STATUSTEXT (as PX4 does:
-"Arming denied: ...").
+Everything the outside world asks of the vehicle (MAVLink commands, a MIL scenario) comes
+through these methods and gets a CommandResult with the reason for a refusal, which the
+MAVLink layer also sends as STATUSTEXT (as PX4 does: "Arming denied: ..."). What the
+commander decided is published as `vehicle_status` (and `home`) on the bus whenever it
+changes and at every commander tick. What it does in a mode is chosen by the mode's
+attributes (fcu/modes/base.py), never by the mode's name.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
-from ..modes import MODES, BOOT_MODE
-from . import checks
+from ..modes import BOOT_MODE, HOLD, LAND, MODES, RTL, TAKEOFF
+from ..topics import Home, VehicleStatus
+from . import checks, health
 from .failsafe import DISARM, TERMINATE, Failsafe
 from .land_detector import LandDetector
 from .result import OK, CommandResult, denied, rejected, UNSUPPORTED
 
 # MAV_LANDED_STATE
-LANDED_UNDEFINED, ON_GROUND, IN_AIR, TAKEOFF, LANDING = range(5)
+LANDED_UNDEFINED, ON_GROUND, IN_AIR, TAKEOFF_STATE, LANDING = range(5)
 MANUAL_STALE_S = 0.5
 
 
-@dataclass(slots=True)
-class Home:
-    valid: bool = False
-    lat_deg: float = 0.0
-    lon_deg: float = 0.0
-    alt_amsl_m: float = 0.0
-    pos_ned_m: tuple = (0.0, 0.0, 0.0)
-    yaw_rad: float = 0.0
-    version: int = 0
-
-
 class Commander:
-    def __init__(self, fw):
-        self.fw = fw
-        self.modes = {name: cls(fw) for name, cls in MODES.items()}
+    def __init__(self, ctx):
+        self.ctx = ctx  # fcu/modes/context.py ModeContext: the bus, parameters, mission, frame, events
+        self.bus = ctx.bus
+        self.params = ctx.params
+        self.modes = {name: cls(ctx) for name, cls in MODES.items()}
         self.mode = self.modes[BOOT_MODE]
         self.armed = False
         self.armed_since_us = -1
@@ -46,11 +39,14 @@ class Commander:
         self.failsafe: str | None = None
         self.terminated = False
         self.check_failures: list[str] = ["starting"]
-        self.land_detector = LandDetector(fw.params)
+        self.land_detector = LandDetector(self.params)
         self.failsafes = Failsafe(self)
-        self.manual_time_us = -1
-        self._last_t_us = 0
+        self.health = 0
         self._announced_ready = False
+        self._publish(0)
+
+    def event(self, severity: int, text: str) -> None:
+        self.ctx.event(severity, text)
 
     # -- state queries ----------------------------------------------------------
     @property
@@ -58,18 +54,26 @@ class Commander:
         return not self.check_failures
 
     def manual_fresh(self, t_us: int) -> bool:
-        return self.manual_time_us >= 0 and t_us - self.manual_time_us <= max(
-            MANUAL_STALE_S, self.fw.params["COM_RC_LOSS_T"]) * 1e6
+        t_manual = self.bus.manual_control.time_us
+        return t_manual >= 0 and t_us - t_manual <= max(MANUAL_STALE_S, self.params["COM_RC_LOSS_T"]) * 1e6
 
     @property
     def landed_state(self) -> int:
         if not self.armed or self.landed:
             return ON_GROUND
-        if self.mode.name == "AUTO.TAKEOFF":
-            return TAKEOFF
-        if self.mode.name == "AUTO.LAND" or getattr(self.mode, "landing", False):
+        if self.mode.taking_off:
+            return TAKEOFF_STATE
+        if self.mode.landing:
             return LANDING
         return IN_AIR
+
+    def _publish(self, t_us: int) -> None:
+        m = self.mode
+        self.bus.vehicle_status = VehicleStatus(
+            time_us=t_us, armed=self.armed, armed_since_us=self.armed_since_us, mode_name=m.name,
+            custom_mode=m.custom_mode, auto=m.auto, manual_input=m.needs_manual, in_mission=m.needs_mission,
+            landed=self.landed, landed_since_us=self.landed_since_us, landed_state=self.landed_state,
+            failsafe=self.failsafe, terminated=self.terminated, prearm_ok=self.prearm_ok, health=self.health)
 
     # -- arming -------------------------------------------------------------
     def request_arm(self, t_us: int, force: bool = False) -> CommandResult:
@@ -78,7 +82,7 @@ class Commander:
         if not force:
             if not self.landed:
                 return denied("Arming denied: vehicle not landed")
-            failures = checks.run_all(self.fw, t_us)
+            failures = checks.run_all(self, t_us)
             if failures:
                 return rejected("Arming denied: " + failures[0])
         self.armed = True
@@ -87,11 +91,11 @@ class Commander:
         self.terminated = False
         self.failsafe = None
         self.failsafes.battery_level = 0
-        self.fw.on_arm(t_us)
-        if self.landed and self.fw.estimate.global_valid:
+        if self.landed and self.bus.estimate.global_valid:
             self.set_home_here(t_us)
         self.mode.enter(t_us)  # the mode starts from where the vehicle is at arming
-        self.fw.event(6, "Armed by external command" if not force else "Armed (forced)")
+        self.event(6, "Armed by external command" if not force else "Armed (forced)")
+        self._publish(t_us)
         return OK
 
     def request_disarm(self, t_us: int, force: bool = False, reason: str = "external command") -> CommandResult:
@@ -100,9 +104,15 @@ class Commander:
         if not force and not self.landed:
             return denied("Disarming denied: not landed")
         self.armed = False
-        self.fw.on_disarm(t_us)
-        self.fw.event(6, f"Disarmed by {reason}")
+        self.event(6, f"Disarmed by {reason}")
+        self._publish(t_us)
         return OK
+
+    def cut_motors(self, t_us: int, reason: str) -> None:
+        """The sensor link is gone: disarm at once, whatever the state, and say why."""
+        self.armed = False
+        self.event(2, reason)
+        self._publish(t_us)
 
     # -- modes ----------------------------------------------------------------
     def can_enter(self, name: str, t_us: int) -> str | None:
@@ -110,21 +120,21 @@ class Commander:
         mode = self.modes.get(name)
         if mode is None:
             return f"unknown mode {name}"
-        e = self.fw.estimate
+        e = self.bus.estimate
         if mode.needs_local and not e.local_valid:
             return f"{name} needs a local position estimate"
         if mode.needs_global and not e.global_valid:
             return f"{name} needs a global position estimate"
-        if mode.needs_home and not self.fw.home.valid:
+        if mode.needs_home and not self.bus.home.valid:
             return f"{name} needs a home position"
         if mode.needs_manual and not self.manual_fresh(t_us):
             return f"{name} needs manual control input (MANUAL_CONTROL)"
-        if mode.needs_offboard and not self.fw.offboard.fresh(t_us, self.fw.params["COM_OF_LOSS_T"]):
+        if mode.needs_offboard and not self.bus.offboard_setpoint.fresh(t_us, self.params["COM_OF_LOSS_T"]):
             return "OFFBOARD needs a setpoint stream already flowing"
-        if name == "AUTO.MISSION" and not self.fw.mission.items:
+        if mode.needs_mission and not self.ctx.mission.items:
             return "no mission uploaded"
-        if name == "AUTO.TAKEOFF" and not self.armed:
-            return "takeoff needs the vehicle armed"
+        if mode.needs_armed and not self.armed:
+            return f"{name} needs the vehicle armed"
         return None
 
     def request_mode(self, name: str, t_us: int) -> CommandResult:
@@ -140,105 +150,110 @@ class Commander:
         return OK
 
     def _switch(self, name: str, t_us: int) -> None:
-        old = self.mode
-        old.exit(t_us)
+        self.mode.exit(t_us)
         self.mode = self.modes[name]
+        self.mode.completed = False
         self.mode.enter(t_us)
-        self.fw.on_mode_change(old, self.mode, t_us)
+        self.event(6, f"Flight mode: {name}")
+        self._publish(t_us)
+
+    def mode_completed(self, t_us: int) -> None:
+        """The navigator saw the mode complete (e.g. takeoff reached its altitude): on to its `then`."""
+        mode = self.mode
+        if mode.completed and mode.then is not None:
+            if mode.completed_text:
+                self.event(6, mode.completed_text)
+            self._switch(mode.then, t_us)
 
     def trigger_failsafe(self, reason: str, action: str | None, t_us: int) -> None:
         if action is None:
             return
         if action == DISARM or action == TERMINATE:
             self.failsafe = reason
-            self.request_disarm(t_us, force=True, reason=f"failsafe ({reason})")
             if action == TERMINATE:
                 self.terminated = True
+            self.request_disarm(t_us, force=True, reason=f"failsafe ({reason})")
+            self._publish(t_us)
             return
         if self.mode.name == action and self.failsafe:
             return
         target = action
         why = self.can_enter(target, t_us)
-        if why and target != "AUTO.LAND":
-            self.fw.event(3, f"Failsafe: {target} not possible ({why}), landing")
-            target = "AUTO.LAND"
+        if why and target != LAND:
+            self.event(3, f"Failsafe: {target} not possible ({why}), landing")
+            target = LAND
         self.failsafe = reason
-        self.fw.event(2, f"Failsafe: {reason}, switching to {target}")
+        self.event(2, f"Failsafe: {reason}, switching to {target}")
         self._switch(target, t_us)
+
+    def gcs_heartbeat(self, t_us: int) -> None:
+        self.failsafes.gcs_heartbeat(t_us)
 
     # -- actions the outside asks for -------------------------------------------
     def takeoff(self, t_us: int, alt_amsl_m: float | None = None) -> CommandResult:
         if not self.armed:
             return rejected("Takeoff denied: vehicle not armed")
-        why = self.can_enter("AUTO.TAKEOFF", t_us)
+        why = self.can_enter(TAKEOFF, t_us)
         if why:
             return rejected(f"Takeoff denied: {why}")
-        if not self.landed and self.mode.name != "AUTO.TAKEOFF":
+        if not self.landed and not self.mode.taking_off:
             # PX4 accepts a takeoff in the air as "climb/hold here": nothing to do.
             return OK
         if alt_amsl_m is not None and math.isfinite(alt_amsl_m):
-            self.modes["AUTO.TAKEOFF"].target_alt_amsl_m = alt_amsl_m
+            self.modes[TAKEOFF].target_alt_amsl_m = alt_amsl_m
         self.failsafe = None
-        self._switch("AUTO.TAKEOFF", t_us)
+        self._switch(TAKEOFF, t_us)
         return OK
 
     def land(self, t_us: int) -> CommandResult:
         if not self.armed:
             return rejected("Land denied: vehicle not armed")
-        return self.request_mode("AUTO.LAND", t_us)
+        return self.request_mode(LAND, t_us)
 
     def rtl(self, t_us: int) -> CommandResult:
         if not self.armed:
             return rejected("Return denied: vehicle not armed")
-        return self.request_mode("AUTO.RTL", t_us)
+        return self.request_mode(RTL, t_us)
 
     def reposition(self, t_us: int, target_ned, yaw_rad: float | None, speed_m_s: float | None = None) -> CommandResult:
         if not self.armed or self.landed:
             return rejected("Reposition denied: vehicle not flying")
-        if self.mode.name != "AUTO.LOITER":
-            r = self.request_mode("AUTO.LOITER", t_us)
+        if not self.mode.repositions:
+            r = self.request_mode(HOLD, t_us)
             if not r.ok:
                 return r
         self.mode.reposition(target_ned, yaw_rad, speed_m_s)
         return OK
 
-    def takeoff_done(self, t_us: int) -> None:
-        self.fw.event(6, "Takeoff complete, holding")
-        self._switch("AUTO.LOITER", t_us)
-
-    def mission_done(self, t_us: int) -> None:
-        pass  # the mission mode holds position itself; PX4 reports "mission finished" and loiters
-
     def set_home_here(self, t_us: int) -> None:
-        fw = self.fw
-        e = fw.estimate
-        lat, lon, alt = fw.local_to_global(e.pos_ned_m)
-        h = fw.home
-        h.valid, h.lat_deg, h.lon_deg, h.alt_amsl_m = True, lat, lon, alt
-        h.pos_ned_m, h.yaw_rad = e.pos_ned_m, e.yaw_rad
-        h.version += 1
+        e = self.bus.estimate
+        lat, lon, alt = self.ctx.to_global(e.pos_ned_m)
+        self.bus.home = Home(True, lat, lon, alt, e.pos_ned_m, e.yaw_rad, self.bus.home.version + 1)
+
+    def set_home(self, t_us: int, lat_deg: float, lon_deg: float, alt_amsl_m: float) -> None:
+        h = self.bus.home
+        self.bus.home = Home(True, lat_deg, lon_deg, alt_amsl_m, self.ctx.to_local(lat_deg, lon_deg, alt_amsl_m),
+                             h.yaw_rad, h.version + 1)
 
     # -- periodic -------------------------------------------------------------
-    def update(self, t_us: int, thrust: float, run_checks: bool) -> None:
-        fw = self.fw
-        p = fw.params
-        self._last_t_us = t_us
+    def update(self, t_us: int, run_checks: bool) -> None:
+        bus = self.bus
+        p = self.params
         was_landed = self.landed
-        self.landed = self.land_detector.update(t_us, self.armed, fw.estimate, thrust)
+        self.landed = self.land_detector.update(t_us, self.armed, bus.estimate, bus.torque_setpoint.thrust_norm)
         if was_landed and not self.landed:
             self.took_off = True
-            fw.event(6, "Takeoff detected")
+            self.event(6, "Takeoff detected")
         if not was_landed and self.landed:
             self.landed_since_us = t_us
-            fw.event(6, "Landing detected")
-            if self.mode.name == "AUTO.MISSION":
-                self.mode.landed(t_us)
-        if not self.fw.home.valid and fw.estimate.global_valid and self.landed:
+            self.event(6, "Landing detected")
+            self.mode.on_landed(t_us)
+        if not bus.home.valid and bus.estimate.global_valid and self.landed:
             self.set_home_here(t_us)
-            fw.event(6, "Home position set")
+            self.event(6, "Home position set")
         # Auto-disarm.
         if self.armed and self.landed:
-            if self.took_off or self.mode.name in ("AUTO.LAND", "AUTO.RTL"):
+            if self.took_off or self.mode.disarms_when_landed:
                 delay = p["COM_DISARM_LAND"]
                 since = self.landed_since_us if self.took_off else self.armed_since_us
             else:
@@ -248,11 +263,13 @@ class Commander:
                 self.request_disarm(t_us, force=True, reason="auto disarm after landing"
                                     if self.took_off else "auto disarm (no takeoff)")
                 if self.took_off and self.mode.auto:
-                    self._switch("AUTO.LOITER", t_us)
+                    self._switch(HOLD, t_us)
         if run_checks:
-            self.check_failures = checks.run_all(fw, t_us)
+            self.check_failures = checks.run_all(self, t_us)
             if not self._announced_ready and not self.check_failures:
                 self._announced_ready = True
-                fw.event(6, "Ready for takeoff!")
+                self.event(6, "Ready for takeoff!")
         if self.armed or self.failsafe is None:
             self.failsafes.update(t_us)
+        self.health = health.flags(self, t_us)
+        self._publish(t_us)

@@ -9,8 +9,11 @@ cleared for modes that need what was lost.
 
 from __future__ import annotations
 
+from ..modes import HOLD, LAND, RTL
+
 # Action names -> the mode they select (None: no mode change).
-HOLD, RETURN, LAND, DISARM, TERMINATE, WARN = "AUTO.LOITER", "AUTO.RTL", "AUTO.LAND", "disarm", "terminate", None
+RETURN = RTL
+DISARM, TERMINATE, WARN = "disarm", "terminate", None
 
 DLL_ACTIONS = {0: WARN, 1: HOLD, 2: RETURN, 3: LAND, 5: TERMINATE, 6: DISARM}
 RCL_ACTIONS = {1: HOLD, 2: RETURN, 3: LAND, 5: TERMINATE, 6: DISARM}
@@ -21,7 +24,6 @@ OBL_ACTIONS = {0: HOLD, 1: HOLD, 2: HOLD, 3: RETURN, 4: LAND, 5: HOLD, 6: TERMIN
 class Failsafe:
     def __init__(self, commander):
         self.c = commander
-        self.fw = commander.fw
         self.gcs_seen_us = -1  # last GCS HEARTBEAT, vehicle time
         self.gcs_lost = False
         self.battery_level = 0  # 0 ok, 1 low, 2 critical, 3 emergency
@@ -31,28 +33,29 @@ class Failsafe:
     def gcs_heartbeat(self, t_us: int) -> None:
         if self.gcs_lost:
             self.gcs_lost = False
-            self.fw.event(6, "Data link regained")
+            self.c.event(6, "Data link regained")
         self.gcs_seen_us = t_us
 
     # -- evaluation -------------------------------------------------------------
     def update(self, t_us: int) -> None:
-        fw, c, p = self.fw, self.c, self.fw.params
+        c, p = self.c, self.c.params
+        bus = c.bus
         airborne = c.armed and not c.landed
         # GCS data link: only once a GCS was heard, and in vehicle time.
         if self.gcs_seen_us >= 0 and not self.gcs_lost and t_us - self.gcs_seen_us > p["COM_DL_LOSS_T"] * 1e6:
             self.gcs_lost = True
             action = DLL_ACTIONS.get(p["NAV_DLL_ACT"], WARN)
-            fw.event(3 if action else 4, "Connection to ground station lost")
+            c.event(3 if action else 4, "Connection to ground station lost")
             if airborne and action:
                 c.trigger_failsafe("data link lost", action, t_us)
         # Offboard setpoint stream.
-        if c.mode.name == "OFFBOARD" and not fw.offboard.fresh(t_us, p["COM_OF_LOSS_T"]):
+        if c.mode.needs_offboard and not bus.offboard_setpoint.fresh(t_us, p["COM_OF_LOSS_T"]):
             c.trigger_failsafe("offboard setpoints lost", OBL_ACTIONS.get(p["COM_OBL_RC_ACT"], HOLD), t_us)
         # Manual control in modes that need the sticks.
         if c.mode.needs_manual and c.armed and not c.manual_fresh(t_us):
             c.trigger_failsafe("manual control lost", RCL_ACTIONS.get(p["NAV_RCL_ACT"], RETURN), t_us)
         # Position estimate lost in a mode that needs it.
-        if (c.mode.needs_local or c.mode.needs_global) and airborne and not fw.estimate.local_valid:
+        if (c.mode.needs_local or c.mode.needs_global) and airborne and not bus.estimate.local_valid:
             if self.position_lost_since is None:
                 self.position_lost_since = t_us
             elif t_us - self.position_lost_since >= p["COM_POS_FS_DELAY"] * 1e6:
@@ -62,8 +65,8 @@ class Failsafe:
         self._battery(t_us, airborne)
 
     def _battery(self, t_us: int, airborne: bool) -> None:
-        fw, c, p = self.fw, self.c, self.fw.params
-        b = fw.battery
+        c, p = self.c, self.c.params
+        b = c.bus.battery
         if not b.valid:
             return
         level = 0
@@ -79,14 +82,14 @@ class Failsafe:
         pct = 100 * b.remaining
         act = p["COM_LOW_BAT_ACT"]
         if level == 1:
-            fw.event(4, f"Low battery: {pct:.0f}% remaining")
+            c.event(4, f"Low battery: {pct:.0f}% remaining")
         elif level == 2:
-            fw.event(2, f"Critical battery: {pct:.0f}% remaining")
+            c.event(2, f"Critical battery: {pct:.0f}% remaining")
             if airborne and act == 3:
                 c.trigger_failsafe("critical battery", RETURN, t_us)
             elif airborne and act == 2:
                 c.trigger_failsafe("critical battery", LAND, t_us)
         else:
-            fw.event(1, f"Emergency battery: {pct:.0f}% remaining, landing")
+            c.event(1, f"Emergency battery: {pct:.0f}% remaining, landing")
             if airborne and act in (2, 3):
                 c.trigger_failsafe("emergency battery", LAND, t_us)

@@ -193,9 +193,9 @@ class EulerPidGains:
 
     @classmethod
     def from_params(cls, params) -> "EulerPidGains":
-        ax = ("ROLL", "PITCH", "YAW")
-        return cls(tuple(params[f"EUL_{a}_P"] for a in ax), tuple(params[f"EUL_{a}_I"] for a in ax),
-                   tuple(params[f"EUL_{a}_D"] for a in ax), params["EUL_I_LIM"],
+        return cls((params["EUL_ROLL_P"], params["EUL_PITCH_P"], params["EUL_YAW_P"]),
+                   (params["EUL_ROLL_I"], params["EUL_PITCH_I"], params["EUL_YAW_I"]),
+                   (params["EUL_ROLL_D"], params["EUL_PITCH_D"], params["EUL_YAW_D"]), params["EUL_I_LIM"],
                    (params["VEH_IXX"], params["VEH_IYY"], params["VEH_IZZ"]))
 
 
@@ -247,7 +247,8 @@ class BacksteppingGains:
 
     @classmethod
     def from_params(cls, params) -> "BacksteppingGains":
-        return cls(tuple(params[f"BS_C{n}"] for n in range(1, 7)),
+        return cls((params["BS_C1"], params["BS_C2"], params["BS_C3"], params["BS_C4"], params["BS_C5"],
+                    params["BS_C6"]),
                    (params["VEH_IXX"], params["VEH_IYY"], params["VEH_IZZ"]), params["VEH_JR"])
 
 

@@ -77,10 +77,18 @@ class MixerConfig:
     @classmethod
     def from_params(cls, params) -> "MixerConfig":
         n = int(params["CA_ROTOR_COUNT"])
-        rotors = tuple(Rotor(params[f"CA_ROTOR{i}_PX"], params[f"CA_ROTOR{i}_PY"],
-                             params[f"CA_ROTOR{i}_PZ"], params[f"CA_ROTOR{i}_CT"],
-                             params[f"CA_ROTOR{i}_KM"]) for i in range(n))
+        rotors = tuple(Rotor(*(params[name] for name in names)) for names in ROTOR_PARAMS[:n])
         return cls(rotors, params["CA_MOT_IDLE"], params["THR_MDL_FAC"])
+
+
+# PX4's per-rotor geometry parameters (position, thrust and moment coefficients), rotor by rotor
+# (CA_ROTOR_COUNT <= 4).
+ROTOR_PARAMS = (
+    ("CA_ROTOR0_PX", "CA_ROTOR0_PY", "CA_ROTOR0_PZ", "CA_ROTOR0_CT", "CA_ROTOR0_KM"),
+    ("CA_ROTOR1_PX", "CA_ROTOR1_PY", "CA_ROTOR1_PZ", "CA_ROTOR1_CT", "CA_ROTOR1_KM"),
+    ("CA_ROTOR2_PX", "CA_ROTOR2_PY", "CA_ROTOR2_PZ", "CA_ROTOR2_CT", "CA_ROTOR2_KM"),
+    ("CA_ROTOR3_PX", "CA_ROTOR3_PY", "CA_ROTOR3_PZ", "CA_ROTOR3_CT", "CA_ROTOR3_KM"),
+)
 
 
 # -- small dense linear algebra (build time only) ----------------------------------------------

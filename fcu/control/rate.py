@@ -34,12 +34,11 @@ class RateGains:
 
     @classmethod
     def from_params(cls, params) -> "RateGains":
-        k = (params["MC_ROLLRATE_K"], params["MC_PITCHRATE_K"], params["MC_YAWRATE_K"])
-        ax = ("ROLLRATE", "PITCHRATE", "YAWRATE")
-        return cls(tuple(k[j] * params[f"MC_{ax[j]}_P"] for j in range(3)),
-                   tuple(k[j] * params[f"MC_{ax[j]}_I"] for j in range(3)),
-                   tuple(k[j] * params[f"MC_{ax[j]}_D"] for j in range(3)),
-                   tuple(params[f"MC_{ax[j]}_FF"] for j in range(3)),
+        kr, kp, ky = params["MC_ROLLRATE_K"], params["MC_PITCHRATE_K"], params["MC_YAWRATE_K"]
+        return cls((kr * params["MC_ROLLRATE_P"], kp * params["MC_PITCHRATE_P"], ky * params["MC_YAWRATE_P"]),
+                   (kr * params["MC_ROLLRATE_I"], kp * params["MC_PITCHRATE_I"], ky * params["MC_YAWRATE_I"]),
+                   (kr * params["MC_ROLLRATE_D"], kp * params["MC_PITCHRATE_D"], ky * params["MC_YAWRATE_D"]),
+                   (params["MC_ROLLRATE_FF"], params["MC_PITCHRATE_FF"], params["MC_YAWRATE_FF"]),
                    (params["MC_RR_INT_LIM"], params["MC_PR_INT_LIM"], params["MC_YR_INT_LIM"]),
                    params["IMU_DGYRO_CUTOFF"])
 

@@ -27,7 +27,7 @@ MAG_DT_MAX_S = 0.1
 PREFIX = "estimator: "
 
 
-@dataclass(slots=True)
+@dataclass(frozen=True, slots=True)
 class EstimatorStatus:
     """The estimator's health, for arming checks and failsafes. `reason` is the first problem."""
 
@@ -68,8 +68,7 @@ class Estimator:
         self._pos.reset()
         self._t_us: int | None = None
         self._t_mag_us: int | None = None
-        self.estimate = Estimate(0, (1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 0.0, 0.0, 0.0,
-                                 (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+        self.estimate = Estimate()
 
     # -- inputs -------------------------------------------------------------------------------------
     def update_gps(self, gps: GpsSample) -> None:
@@ -130,17 +129,19 @@ class Estimator:
                 self._refresh(t)
         xn, xe, xd = pos.xn, pos.xe, pos.xd
         r20 = att.r20
-        local = t <= pos.valid_until_us
+        local = t <= pos.valid_until_us  # local needs the origin
         origin = pos.origin
         e = self.estimate = Estimate(
-            t, (att.qw, att.qx, att.qy, att.qz), (att.wx, att.wy, att.wz),
-            atan2(att.r21, att.r22), asin(-1.0 if r20 > 1.0 else (1.0 if r20 < -1.0 else -r20)),
-            atan2(att.r10, att.r00),
-            (xn[0], xe[0], xd[0]), (xn[1], xe[1], xd[1]), (pos.acc_n, pos.acc_e, pos.acc_d),
-            origin.lat0_deg if origin is not None else 0.0,
-            origin.lon0_deg if origin is not None else 0.0,
-            pos.h0 if origin is not None else 0.0,
-            not att.aligning, local, local, -xd[0], pos.eph, pos.epv)  # local needs the origin
+            time_us=t, q_wxyz=(att.qw, att.qx, att.qy, att.qz), rates_frd_rad_s=(att.wx, att.wy, att.wz),
+            roll_rad=atan2(att.r21, att.r22), pitch_rad=asin(-1.0 if r20 > 1.0 else (1.0 if r20 < -1.0 else -r20)),
+            yaw_rad=atan2(att.r10, att.r00),
+            pos_ned_m=(xn[0], xe[0], xd[0]), vel_ned_m_s=(xn[1], xe[1], xd[1]),
+            accel_ned_m_s2=(pos.acc_n, pos.acc_e, pos.acc_d),
+            ref_lat_deg=origin.lat0_deg if origin is not None else 0.0,
+            ref_lon_deg=origin.lon0_deg if origin is not None else 0.0,
+            ref_alt_amsl_m=pos.h0 if origin is not None else 0.0,
+            attitude_valid=not att.aligning, local_valid=local, global_valid=local,
+            dist_bottom_m=-xd[0], eph_m=pos.eph, epv_m=pos.epv)
         return e
 
     def _refresh(self, t: int) -> None:

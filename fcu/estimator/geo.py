@@ -57,3 +57,31 @@ class MapProjection:
         if not -180.0 <= lon_deg <= 180.0:  # across the antimeridian
             lon_deg = (lon_deg + 180.0) % 360.0 - 180.0
         return degrees(lat), lon_deg
+
+
+class LocalFrame:
+    """An estimate's local NED frame, anchored at the estimate's geodetic reference: lat/lon/alt <-> NED.
+
+    Holds only a cached projection, rebuilt when the reference moves; the estimate is passed in.
+    """
+
+    __slots__ = ("_ref", "_proj")
+
+    def __init__(self):
+        self._ref = None
+        self._proj = None
+
+    def _projection(self, est) -> MapProjection:
+        ref = (est.ref_lat_deg, est.ref_lon_deg)
+        if self._ref != ref:
+            self._proj = MapProjection(*ref)
+            self._ref = ref
+        return self._proj
+
+    def to_local(self, est, lat_deg: float, lon_deg: float, alt_amsl_m: float) -> tuple[float, float, float]:
+        n, e = self._projection(est).project(lat_deg, lon_deg)
+        return (n, e, est.ref_alt_amsl_m - alt_amsl_m)
+
+    def to_global(self, est, ned) -> tuple[float, float, float]:
+        lat, lon = self._projection(est).reproject(ned[0], ned[1])
+        return (lat, lon, est.ref_alt_amsl_m - ned[2])

@@ -1,8 +1,12 @@
 """COMMAND_LONG / COMMAND_INT: one handler per MAV_CMD, each returning a CommandResult.
 
-The VehicleInterface acks every copy of a command (MAVSDK retransmits after 0.5 s),
-answering a retransmission (confirmation > 0) of a command it already executed with the
-same result instead of executing it twice. A refusal's reason goes out as STATUSTEXT.
+`HANDLERS` act on the firmware (`handler(fw, command, t_us)`: through its commander,
+mission, frame and cruise speed), the same in the fcu process and in-process MIL runs;
+`REPLY_HANDLERS` answer on the link the command came from (`handler(v, command, t_us, ep,
+src)`, v = the VehicleInterface). The VehicleInterface acks every copy of a command (MAVSDK
+retransmits after 0.5 s), answering a retransmission (confirmation > 0) of a command it
+already executed with the same result instead of executing it twice. A refusal's reason goes
+out as STATUSTEXT.
 """
 
 from __future__ import annotations
@@ -10,7 +14,8 @@ from __future__ import annotations
 from fcuemu.iolib.wire import LINK_CONTROL_CMD
 
 from ..commander.result import OK, CommandResult, UNSUPPORTED, denied, rejected
-from ..modes import mode_by_custom
+from ..commander.failsafe import TERMINATE
+from ..modes import HOLD, MISSION, mode_by_custom
 from .dialect import mavlink as m
 
 FORCE_MAGIC = 21196
@@ -20,28 +25,27 @@ def _nan(x: float) -> bool:
     return x != x
 
 
-def cmd_arm_disarm(v, c, t_us):
-    fw = v.fw
+def cmd_arm_disarm(fw, c, t_us):
     force = int(round(c.param2)) == FORCE_MAGIC if not _nan(c.param2) else False
     if c.param1 >= 0.5:
         return fw.commander.request_arm(t_us, force)
     return fw.commander.request_disarm(t_us, force)
 
 
-def cmd_takeoff(v, c, t_us):
+def cmd_takeoff(fw, c, t_us):
     alt = c.param7 if c.get_type() == "COMMAND_LONG" else c.z
-    return v.fw.commander.takeoff(t_us, None if _nan(alt) else float(alt))
+    return fw.commander.takeoff(t_us, None if _nan(alt) else float(alt))
 
 
-def cmd_land(v, c, t_us):
-    return v.fw.commander.land(t_us)
+def cmd_land(fw, c, t_us):
+    return fw.commander.land(t_us)
 
 
-def cmd_rtl(v, c, t_us):
-    return v.fw.commander.rtl(t_us)
+def cmd_rtl(fw, c, t_us):
+    return fw.commander.rtl(t_us)
 
 
-def cmd_set_mode(v, c, t_us):
+def cmd_set_mode(fw, c, t_us):
     base = 0 if _nan(c.param1) else int(c.param1)
     if not base & m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
         return denied("DO_SET_MODE: only PX4 custom modes are supported")
@@ -50,43 +54,41 @@ def cmd_set_mode(v, c, t_us):
     cls = mode_by_custom((main << 16) | (sub << 24))
     if cls is None:
         return CommandResult(UNSUPPORTED, f"unknown PX4 mode main {main} sub {sub}")
-    return v.fw.commander.request_mode(cls.name, t_us)
+    return fw.commander.request_mode(cls.name, t_us)
 
 
-def cmd_reposition(v, c, t_us):
-    fw = v.fw
+def cmd_reposition(fw, c, t_us):
     if c.get_type() != "COMMAND_INT":
         return denied("DO_REPOSITION must come as COMMAND_INT")
-    if not fw.estimate.global_valid:
+    e = fw.bus.estimate
+    if not e.global_valid:
         return rejected("Reposition denied: no global position")
-    e = fw.estimate
     if c.x == 0 and c.y == 0:
-        lat, lon, _ = fw.local_to_global(e.pos_ned_m)
+        lat, lon, _ = fw.frame.to_global(e, e.pos_ned_m)
     else:
         lat, lon = c.x * 1e-7, c.y * 1e-7
     if _nan(c.z):
-        alt = fw.ref_alt_amsl_m() - e.pos_ned_m[2]
+        alt = e.ref_alt_amsl_m - e.pos_ned_m[2]
     elif c.frame in (m.MAV_FRAME_GLOBAL_RELATIVE_ALT, m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT):
-        alt = fw.home.alt_amsl_m + c.z
+        alt = fw.bus.home.alt_amsl_m + c.z
     else:
         alt = c.z
-    target = fw.global_to_local(lat, lon, alt)
+    target = fw.frame.to_local(e, lat, lon, alt)
     yaw = None if _nan(c.param4) else float(c.param4)
     speed = c.param1 if (not _nan(c.param1) and c.param1 > 0) else None
     return fw.commander.reposition(t_us, target, yaw, speed)
 
 
-def cmd_mission_start(v, c, t_us):
-    fw = v.fw
+def cmd_mission_start(fw, c, t_us):
     if not fw.mission.items:
         return rejected("Mission start denied: no mission uploaded")
     first = 0 if _nan(c.param1) else int(c.param1)
     if 0 < first < len(fw.mission.items):
         fw.mission.set_current(first)
-    return fw.commander.request_mode("AUTO.MISSION", t_us)
+    return fw.commander.request_mode(MISSION, t_us)
 
 
-def cmd_change_speed(v, c, t_us):
+def cmd_change_speed(fw, c, t_us):
     kind = 1 if _nan(c.param1) else int(c.param1)
     speed = c.param2
     if _nan(speed) or speed == -1:
@@ -95,12 +97,12 @@ def cmd_change_speed(v, c, t_us):
         return denied(f"DO_CHANGE_SPEED: speed type {kind} not supported (0 airspeed, 1 ground speed)")
     if speed <= 0:
         return denied("DO_CHANGE_SPEED: speed must be positive")
-    v.fw.set_cruise_speed(float(speed))
+    fw.cruise.set(float(speed))
     return OK
 
 
-def cmd_set_mission_current(v, c, t_us):
-    ms = v.fw.mission
+def cmd_set_mission_current(fw, c, t_us):
+    ms = fw.mission
     seq = 0 if _nan(c.param1) else int(c.param1)
     if not ms.items:
         return denied("Set mission current denied: no mission uploaded")
@@ -110,75 +112,65 @@ def cmd_set_mission_current(v, c, t_us):
     return OK
 
 
-def cmd_pause_continue(v, c, t_us):
-    fw = v.fw
+def cmd_pause_continue(fw, c, t_us):
     if c.param1 < 0.5:  # pause: hold where we are
-        if fw.commander.mode.name == "AUTO.LOITER":
-            return OK
-        return fw.commander.request_mode("AUTO.LOITER", t_us)
-    if fw.commander.mode.name == "AUTO.MISSION":
-        return OK
+        return fw.commander.request_mode(HOLD, t_us)
     if not fw.mission.items:
         return rejected("Continue denied: no mission to continue")
-    return fw.commander.request_mode("AUTO.MISSION", t_us)
+    return fw.commander.request_mode(MISSION, t_us)
 
 
-def cmd_loiter_unlimited(v, c, t_us):
-    return v.fw.commander.request_mode("AUTO.LOITER", t_us)
+def cmd_loiter_unlimited(fw, c, t_us):
+    return fw.commander.request_mode(HOLD, t_us)
 
 
-def cmd_set_home(v, c, t_us):
-    fw = v.fw
-    if not fw.estimate.global_valid:
+def cmd_set_home(fw, c, t_us):
+    if not fw.bus.estimate.global_valid:
         return rejected("Set home denied: no global position")
     if c.param1 >= 0.5:
         fw.commander.set_home_here(t_us)
         return OK
     lat, lon = (c.param5, c.param6) if c.get_type() == "COMMAND_LONG" else (c.x * 1e-7, c.y * 1e-7)
     alt = c.param7 if c.get_type() == "COMMAND_LONG" else c.z
-    h = fw.home
-    h.valid, h.lat_deg, h.lon_deg, h.alt_amsl_m = True, float(lat), float(lon), float(alt)
-    h.pos_ned_m = fw.global_to_local(h.lat_deg, h.lon_deg, h.alt_amsl_m)
-    h.version += 1
+    fw.commander.set_home(t_us, float(lat), float(lon), float(alt))
     return OK
 
 
 def cmd_request_message(v, c, t_us, ep, src):
     msg_id = -1 if _nan(c.param1) else int(c.param1)
-    return v.request_message(msg_id, ep, src, c)
+    return v.telemetry.request_message(msg_id, ep)
 
 
 def cmd_request_autopilot_capabilities(v, c, t_us, ep, src):
-    return v.request_message(m.MAVLINK_MSG_ID_AUTOPILOT_VERSION, ep, src, c)
+    return v.telemetry.request_message(m.MAVLINK_MSG_ID_AUTOPILOT_VERSION, ep)
 
 
 def cmd_get_home(v, c, t_us, ep, src):
-    return v.request_message(m.MAVLINK_MSG_ID_HOME_POSITION, ep, src, c)
+    return v.telemetry.request_message(m.MAVLINK_MSG_ID_HOME_POSITION, ep)
 
 
 def cmd_get_message_interval(v, c, t_us, ep, src):
     msg_id = -1 if _nan(c.param1) else int(c.param1)
-    return v.get_message_interval(ep, msg_id)
+    return v.telemetry.get_message_interval(ep, msg_id)
 
 
 def cmd_set_message_interval(v, c, t_us, ep, src):
     msg_id = -1 if _nan(c.param1) else int(c.param1)
     interval = -1.0 if _nan(c.param2) else c.param2
-    return v.set_message_interval(ep, msg_id, interval)
+    return v.telemetry.set_message_interval(ep, msg_id, interval)
 
 
-def cmd_flight_termination(v, c, t_us):
+def cmd_flight_termination(fw, c, t_us):
     if c.param1 >= 0.5:
-        fw = v.fw
-        fw.commander.trigger_failsafe("flight termination commanded", "terminate", t_us)
+        fw.commander.trigger_failsafe("flight termination commanded", TERMINATE, t_us)
     return OK
 
 
 def cmd_link_control(v, c, t_us, ep, src):
-    return v.link_control(c)
+    return v.links.link_control(c)
 
 
-# MAV_CMD -> handler(v, command, t_us) ; the second table gets the endpoint and source too.
+# MAV_CMD -> handler(fw, command, t_us); the second table answers on the link: handler(v, command, t_us, ep, src).
 HANDLERS = {
     m.MAV_CMD_COMPONENT_ARM_DISARM: cmd_arm_disarm,
     m.MAV_CMD_NAV_TAKEOFF: cmd_takeoff,

@@ -1,4 +1,4 @@
-"""Offboard setpoints from MAVLink -> fw.offboard.put(t, setpoint) (PX4's mavlink_receiver semantics).
+"""Offboard setpoints from MAVLink -> fw.put_offboard(setpoint) (PX4's mavlink_receiver semantics).
 
 SET_POSITION_TARGET_LOCAL_NED / SET_POSITION_TARGET_GLOBAL_INT -> TrajectorySetpoint:
 each ignored component of type_mask becomes NaN ("not controlled"), as PX4 feeds its
@@ -103,24 +103,24 @@ def local_ned_setpoint(msg, t_us: int, est) -> TrajectorySetpoint:
     return TrajectorySetpoint(t_us, pos, vel, acc, yaw, yaw_rate)
 
 
-def global_int_setpoint(msg, t_us: int, fw) -> TrajectorySetpoint:
+def global_int_setpoint(msg, t_us: int, est, home, frame) -> TrajectorySetpoint:
     """SET_POSITION_TARGET_GLOBAL_INT -> TrajectorySetpoint (local NED of the estimator's origin)."""
     mask = msg.type_mask
-    frame = msg.coordinate_frame
-    if frame not in GLOBAL_AMSL_FRAMES and frame not in GLOBAL_REL_FRAMES:
-        raise SetpointError(f"SET_POSITION_TARGET_GLOBAL_INT frame {frame} not supported "
+    kind = msg.coordinate_frame
+    if kind not in GLOBAL_AMSL_FRAMES and kind not in GLOBAL_REL_FRAMES:
+        raise SetpointError(f"SET_POSITION_TARGET_GLOBAL_INT frame {kind} not supported "
                             "(GLOBAL_INT, GLOBAL_RELATIVE_ALT_INT, GLOBAL_TERRAIN_ALT_INT)")
     pos = (NAN, NAN, NAN)
     if (mask & IGNORE_POS) != IGNORE_POS:
-        if not fw.estimate.global_valid:
+        if not est.global_valid:
             raise SetpointError("global setpoint needs a global position estimate")
-        if frame in GLOBAL_REL_FRAMES:
-            if not fw.home.valid:
+        if kind in GLOBAL_REL_FRAMES:
+            if not home.valid:
                 raise SetpointError("relative-altitude setpoint needs a home position")
-            alt = fw.home.alt_amsl_m + msg.alt
+            alt = home.alt_amsl_m + msg.alt
         else:
             alt = msg.alt
-        n, e, d = fw.global_to_local(msg.lat_int * 1e-7, msg.lon_int * 1e-7, alt)
+        n, e, d = frame.to_local(est, msg.lat_int * 1e-7, msg.lon_int * 1e-7, alt)
         pos = (NAN if mask & IGNORE_X else n, NAN if mask & IGNORE_Y else e, NAN if mask & IGNORE_Z else d)
     vel = _pick(mask, (IGNORE_VX, IGNORE_VY, IGNORE_VZ), (msg.vx, msg.vy, msg.vz))
     acc = _pick(mask, (IGNORE_AX, IGNORE_AY, IGNORE_AZ), (msg.afx, msg.afy, msg.afz))
@@ -170,11 +170,12 @@ class OffboardHandler:
         fw = self.fw
         t_us = fw.time_us
         t = msg.get_type()
+        bus = fw.bus
         try:
             if t == "SET_POSITION_TARGET_LOCAL_NED":
-                sp = local_ned_setpoint(msg, t_us, fw.estimate)
+                sp = local_ned_setpoint(msg, t_us, bus.estimate)
             elif t == "SET_POSITION_TARGET_GLOBAL_INT":
-                sp = global_int_setpoint(msg, t_us, fw)
+                sp = global_int_setpoint(msg, t_us, bus.estimate, bus.home, fw.frame)
             else:
                 sp = attitude_setpoint(msg, t_us, fw.params["MPC_THR_HOVER"])
         except SetpointError as e:
@@ -183,4 +184,4 @@ class OffboardHandler:
                 self._last_report_us = t_us
                 self.statustext(4, f"Offboard setpoint ignored: {e}")
             return
-        fw.offboard.put(t_us, sp)
+        fw.put_offboard(sp)

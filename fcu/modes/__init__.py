@@ -12,8 +12,9 @@ from .stabilized import Manual, Stabilized
 from .takeoff import Takeoff
 
 MODES = {m.name: m for m in (Manual, Stabilized, Altctl, Posctl, Takeoff, Hold, Mission, Rtl, Land, Offboard)}
+HOLD, TAKEOFF, LAND, RTL, MISSION, OFFBOARD = Hold.name, Takeoff.name, Land.name, Rtl.name, Mission.name, Offboard.name
 # PX4 SITL without RC comes up in Hold, where MAVSDK's arm-then-takeoff works.
-BOOT_MODE = "AUTO.LOITER"
+BOOT_MODE = HOLD
 
 
 def mode_by_custom(custom_mode: int):

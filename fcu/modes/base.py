@@ -1,9 +1,11 @@
 """What every flight mode shares: the interface, requirements, and a smooth straight-line approach.
 
-A mode is a small object: `enter()` when selected, `update()` once per navigator
-tick returning the setpoint for the controllers (a TrajectorySetpoint, or for the
-manual and attitude-offboard modes an attitude/rates setpoint), `exit()` when left.
-PX4 equivalents: one FlightTask / navigator mode each.
+A mode is a small object over a narrow context (fcu/modes/context.py): `enter()` when
+selected, `update()` once per navigator tick returning the setpoint for the controllers (a
+TrajectorySetpoint, or for the manual and attitude-offboard modes an attitude/rates
+setpoint), `exit()` when left. What the commander does with a mode (entry requirements,
+landed state, auto-disarm, takeoff handling) is chosen by the mode's attributes, never by
+its name. PX4 equivalents: one FlightTask / navigator mode each.
 """
 
 from __future__ import annotations
@@ -19,23 +21,35 @@ class Mode:
     name = "?"  # the PX4 mode name; its main / sub numbers come from the wire contract
     main = 0  # PX4 custom main mode
     sub = 0  # PX4 custom sub mode
+    # What the mode needs before it may be entered (the commander checks).
     needs_attitude = True
     needs_local = False
     needs_global = False
     needs_home = False
-    needs_manual = False
+    needs_manual = False  # the pilot's sticks fly it (base_mode MANUAL_INPUT_ENABLED)
     needs_offboard = False
+    needs_mission = False
+    needs_armed = False
     can_arm = False  # PX4 allows arming in manual, position and some auto modes
     auto = False  # base_mode AUTO_ENABLED / GUIDED
     position_controlled = True  # the position controller runs (else attitude/rate setpoints)
+    # Behaviour the commander and the takeoff handling take from the mode.
+    taking_off = False  # EXTENDED_SYS_STATE: TAKEOFF while in the air
+    landing = False  # EXTENDED_SYS_STATE: LANDING while in the air
+    idles_on_touchdown = False  # a landing mode: once landed, the motors idle until the auto-disarm
+    disarms_when_landed = False  # auto-disarm after COM_DISARM_LAND even without a detected takeoff
+    repositions = False  # flies DO_REPOSITION targets
+    then: str | None = None  # the mode to switch to once `completed`
+    completed_text = ""  # said when it completes
 
     def __init_subclass__(cls, **kw):
         super().__init_subclass__(**kw)
         if cls.name in PX4_MODES:
             cls.main, cls.sub = PX4_MODES[cls.name]
 
-    def __init__(self, fw):
-        self.fw = fw
+    def __init__(self, ctx):
+        self.ctx = ctx  # fcu/modes/context.py ModeContext
+        self.completed = False
 
     @property
     def custom_mode(self) -> int:
@@ -50,10 +64,13 @@ class Mode:
     def update(self, t_us: int, dt: float):
         raise NotImplementedError
 
+    def on_landed(self, t_us: int) -> None:
+        """The land detector fired while this mode flies."""
+
     # Shared helpers -------------------------------------------------------
     def hold_here(self, t_us: int) -> TrajectorySetpoint:
         """A setpoint that holds the current position and heading."""
-        e = self.fw.estimate
+        e = self.ctx.estimate
         return TrajectorySetpoint(t_us, e.pos_ned_m, (0.0, 0.0, 0.0), (NAN, NAN, NAN), e.yaw_rad, NAN)
 
 

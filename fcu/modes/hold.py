@@ -11,14 +11,14 @@ class Hold(Mode):
     needs_local = True
     can_arm = True
     auto = True
+    repositions = True
 
     def enter(self, t_us: int) -> None:
-        e = self.fw.estimate
+        e = self.ctx.estimate
         self.yaw = e.yaw_rad
         self.approach = None
         # Brake: hold where a constant deceleration would stop us, not where we are now.
-        p = self.fw.params
-        a = max(0.5, p["MPC_ACC_HOR"])
+        a = max(0.5, self.ctx.params["MPC_ACC_HOR"])
         vn, ve, _ = e.vel_ned_m_s
         self.target = (e.pos_ned_m[0] + vn * abs(vn) / (2 * a), e.pos_ned_m[1] + ve * abs(ve) / (2 * a),
                        e.pos_ned_m[2])
@@ -30,12 +30,11 @@ class Hold(Mode):
         self._go(target_ned, yaw_rad, speed_m_s)
 
     def _go(self, target, yaw, speed=None) -> None:
-        p = self.fw.params
-        e = self.fw.estimate
+        p = self.ctx.params
         self.target = tuple(target)
         if yaw is not None:
             self.yaw = yaw
-        self.approach = Approach(e.pos_ned_m, target, speed or self.fw.cruise_speed_m_s(),
+        self.approach = Approach(self.ctx.estimate.pos_ned_m, target, speed or self.ctx.cruise.get(),
                                  p["MPC_Z_V_AUTO_UP"], p["MPC_Z_V_AUTO_DN"], p["MPC_ACC_HOR"])
 
     def update(self, t_us: int, dt: float):

@@ -16,49 +16,52 @@ class Mission(Mode):
     needs_local = True
     needs_global = True
     needs_home = True
+    needs_mission = True
     can_arm = True
     auto = True
+    idles_on_touchdown = True
+    phase = "done"
 
     def enter(self, t_us: int) -> None:
-        m = self.fw.mission
+        m = self.ctx.mission
         if m.state == ms.STATE_COMPLETE:
             m.current = 0
         m.state = ms.STATE_ACTIVE
         self.version = m.version
         self.jumps = m.jumps
         self.takeoff_for = None
-        self.yaw = self.fw.estimate.yaw_rad
+        self.yaw = self.ctx.estimate.yaw_rad
         self._start_item(t_us)
 
     def exit(self, t_us: int) -> None:
-        m = self.fw.mission
+        m = self.ctx.mission
         if m.state == ms.STATE_ACTIVE:
             m.state = ms.STATE_PAUSED
 
     # -- items ----------------------------------------------------------------
     def _target_ned(self, it: ms.MissionItem):
-        fw = self.fw
-        e = fw.estimate
+        ctx = self.ctx
+        e = ctx.estimate
         if it.frame in ms.RELATIVE_FRAMES:
-            alt = fw.home.alt_amsl_m + it.z
+            alt = ctx.home.alt_amsl_m + it.z
         else:
             alt = it.z
         if it.x == 0 and it.y == 0:  # PX4: lat/lon 0 means "here"
             n, e_ = e.pos_ned_m[0], e.pos_ned_m[1]
         else:
-            n, e_, _ = fw.global_to_local(it.lat_deg, it.lon_deg, alt)
-        return (n, e_, fw.ref_alt_amsl_m() - alt)
+            n, e_, _ = ctx.to_local(it.lat_deg, it.lon_deg, alt)
+        return (n, e_, ctx.ref_alt_amsl_m() - alt)
 
     def _start_item(self, t_us: int) -> None:
-        fw = self.fw
-        m = fw.mission
+        ctx = self.ctx
+        m = ctx.mission
         self.hold_until_us = None
         self.approach = None
         self.phase = "fly"
         while m.current < len(m.items) and m.items[m.current].command in ms.IMMEDIATE_COMMANDS:
             it = m.items[m.current]
             if it.command == ms.DO_CHANGE_SPEED:
-                fw.set_cruise_speed(it.param2 if it.param2 > 0 else None)
+                ctx.cruise.set(it.param2 if it.param2 > 0 else None)
             # Payload items (camera, gimbal): nothing to do on this vehicle.
             self._reached(m.current)
             m.current += 1
@@ -66,27 +69,27 @@ class Mission(Mode):
             self._finish(t_us)
             return
         it = m.items[m.current]
-        e = fw.estimate
+        e = ctx.estimate
         if it.command == ms.NAV_DELAY:
             self.target = e.pos_ned_m
             self._leg(self.target)
             self.phase = "hold"
             self.hold_until_us = t_us + int(it.param1 * 1e6)
             return
-        if (fw.commander.landed and it.command in (ms.NAV_WAYPOINT, ms.NAV_LOITER_TIME)
+        if (ctx.landed and it.command in (ms.NAV_WAYPOINT, ms.NAV_LOITER_TIME)
                 and self.takeoff_for != (m.version, m.current)):
             # PX4: a mission started on the ground whose item is not a takeoff climbs
             # vertically first, to max(MIS_TAKEOFF_ALT, the item's altitude).
             self.takeoff_for = (m.version, m.current)
-            z = min(self._target_ned(it)[2], fw.home.pos_ned_m[2] - fw.params["MIS_TAKEOFF_ALT"])
+            z = min(self._target_ned(it)[2], ctx.home.pos_ned_m[2] - ctx.params["MIS_TAKEOFF_ALT"])
             self.target = (e.pos_ned_m[0], e.pos_ned_m[1], min(z, e.pos_ned_m[2]))
-            self._leg(self.target, fw.params["MPC_TKO_SPEED"])
+            self._leg(self.target, ctx.params["MPC_TKO_SPEED"])
             self.phase = "takeoff"
-            fw.event(6, "Mission: taking off first")
+            ctx.event(6, "Mission: taking off first")
             return
         if it.command == ms.NAV_RETURN_TO_LAUNCH:
-            home = fw.home.pos_ned_m
-            z = min(e.pos_ned_m[2], home[2] - fw.params["RTL_RETURN_ALT"])
+            home = ctx.home.pos_ned_m
+            z = min(e.pos_ned_m[2], home[2] - ctx.params["RTL_RETURN_ALT"])
             self.phase = "rtl-climb"
             self._leg((e.pos_ned_m[0], e.pos_ned_m[1], z))
             self.rtl_z = z
@@ -103,35 +106,35 @@ class Mission(Mode):
         self._leg(target)
 
     def _leg(self, target, up=None) -> None:
-        fw = self.fw
-        p = fw.params
+        ctx = self.ctx
+        p = ctx.params
+        m = ctx.mission
         if up is None:
-            up = p["MPC_TKO_SPEED"] if fw.mission.items[fw.mission.current].command == ms.NAV_TAKEOFF else p["MPC_Z_V_AUTO_UP"]
-        self.approach = Approach(fw.estimate.pos_ned_m, target, fw.cruise_speed_m_s(), up,
+            up = p["MPC_TKO_SPEED"] if m.items[m.current].command == ms.NAV_TAKEOFF else p["MPC_Z_V_AUTO_UP"]
+        self.approach = Approach(ctx.estimate.pos_ned_m, target, ctx.cruise.get(), up,
                                  p["MPC_Z_V_AUTO_DN"], p["MPC_ACC_HOR"])
-        self.speed_version = fw.cruise_version
+        self.speed_version = ctx.cruise.version
 
     def _reached(self, seq: int) -> None:
-        self.fw.mission.reached.append(seq)
+        self.ctx.mission.reached.append(seq)
 
     def _advance(self, t_us: int) -> None:
-        m = self.fw.mission
+        m = self.ctx.mission
         self._reached(m.current)
         m.current += 1
         self._start_item(t_us)
 
     def _finish(self, t_us: int) -> None:
-        m = self.fw.mission
+        m = self.ctx.mission
         m.state = ms.STATE_COMPLETE
         m.current = max(0, len(m.items) - 1)
-        self.phase = "done"
-        self.fw.event(6, "Mission finished, holding")
-        self.fw.commander.mission_done(t_us)
+        self.phase = "done"  # PX4 reports "mission finished" and loiters: hold_here from now on
+        self.ctx.event(6, "Mission finished, holding")
 
     # -- tick -----------------------------------------------------------------
     def update(self, t_us: int, dt: float):
-        fw = self.fw
-        m = fw.mission
+        ctx = self.ctx
+        m = ctx.mission
         if m.version != self.version or m.jumps != self.jumps:  # new mission or MISSION_SET_CURRENT
             if m.version != self.version:
                 m.current = 0
@@ -143,13 +146,13 @@ class Mission(Mode):
             self._start_item(t_us)
         if self.phase == "done":
             return self.hold_here(t_us)
-        if self.approach is not None and self.speed_version != fw.cruise_version:
-            self.approach.set_speed_xy(fw.cruise_speed_m_s())
-            self.speed_version = fw.cruise_version
+        if self.approach is not None and self.speed_version != ctx.cruise.version:
+            self.approach.set_speed_xy(ctx.cruise.get())
+            self.speed_version = ctx.cruise.version
         pos, vel, acc = self.approach.update(dt)
         it = m.items[m.current]
-        e = fw.estimate
-        land_speed = fw.params["MPC_LAND_SPEED"]
+        e = ctx.estimate
+        land_speed = ctx.params["MPC_LAND_SPEED"]
         if self.phase in ("land", "rtl-land"):
             return TrajectorySetpoint(t_us, (self.xy[0], self.xy[1], NAN), (0.0, 0.0, land_speed),
                                       (NAN, NAN, NAN), self.yaw, NAN)
@@ -158,17 +161,17 @@ class Mission(Mode):
                 self._start_item(t_us)
                 return self.update(t_us, 0.0) if self.phase != "done" else self.hold_here(t_us)
         elif self.phase == "rtl-climb" and self.approach.done:
-            home = fw.home.pos_ned_m
+            home = ctx.home.pos_ned_m
             self.phase = "rtl-return"
             self._leg((home[0], home[1], self.rtl_z))
         elif self.phase == "rtl-return" and self.approach.done:
             self.phase = "rtl-land"
-            self.xy = (fw.home.pos_ned_m[0], fw.home.pos_ned_m[1])
+            self.xy = (ctx.home.pos_ned_m[0], ctx.home.pos_ned_m[1])
         elif self.phase == "fly" and self.approach.done:
             dx = e.pos_ned_m[0] - self.target[0]
             dy = e.pos_ned_m[1] - self.target[1]
             dz = e.pos_ned_m[2] - self.target[2]
-            radius = it.param2 if (it.command == ms.NAV_WAYPOINT and it.param2 > 0) else fw.params["NAV_ACC_RAD"]
+            radius = it.param2 if (it.command == ms.NAV_WAYPOINT and it.param2 > 0) else ctx.params["NAV_ACC_RAD"]
             if it.command == ms.NAV_TAKEOFF:
                 radius = math.inf
             yaw_ok = abs(wrap_pi(e.yaw_rad - self.yaw)) < math.radians(12.0) or it.command != ms.NAV_WAYPOINT
@@ -188,13 +191,13 @@ class Mission(Mode):
         return TrajectorySetpoint(t_us, pos, vel, acc, self.yaw, NAN)
 
     @property
-    def landing(self) -> bool:
+    def landing(self) -> bool:  # type: ignore[override]
         """Descending onto a NAV_LAND or a mission RTL point (EXTENDED_SYS_STATE: LANDING)."""
         return self.phase in ("land", "rtl-land")
 
-    def landed(self, t_us: int) -> None:
+    def on_landed(self, t_us: int) -> None:
         """The land detector fired during a NAV_LAND / RTL item: the mission is complete."""
-        m = self.fw.mission
+        m = self.ctx.mission
         if self.phase in ("land", "rtl-land"):
             self._reached(m.current)
             m.state = ms.STATE_COMPLETE

@@ -28,23 +28,23 @@ class _Manual(Mode):
     can_arm = True
 
     def enter(self, t_us: int) -> None:
-        e = self.fw.estimate
+        e = self.ctx.estimate
         self.yaw = e.yaw_rad
         self.hold_z = e.pos_ned_m[2]
         self.hold_xy = (e.pos_ned_m[0], e.pos_ned_m[1])
 
     def _vertical(self, throttle: float):
         """(z setpoint or NaN, vz setpoint) from the throttle stick; centred = hold altitude."""
-        p = self.fw.params
+        p = self.ctx.params
         c = _deadband(2.0 * throttle - 1.0)
         if c == 0.0:
             return self.hold_z, 0.0
         vz = -c * (p["MPC_Z_VEL_MAX_UP"] if c > 0 else p["MPC_Z_VEL_MAX_DN"])
-        self.hold_z = self.fw.estimate.pos_ned_m[2]
+        self.hold_z = self.ctx.estimate.pos_ned_m[2]
         return NAN, vz
 
     def _yaw(self, r: float, dt: float):
-        rate = _deadband(r) * math.radians(self.fw.params["MPC_MAN_Y_MAX"])
+        rate = _deadband(r) * math.radians(self.ctx.params["MPC_MAN_Y_MAX"])
         self.yaw = (self.yaw + rate * dt + math.pi) % (2 * math.pi) - math.pi
         return self.yaw, rate
 
@@ -54,11 +54,11 @@ class Posctl(_Manual):
     needs_local = True
 
     def update(self, t_us: int, dt: float):
-        mc = self.fw.manual
+        mc = self.ctx.manual
         z, vz = self._vertical(mc.z)
         yaw, yawrate = self._yaw(mc.r, dt)
         fwd, right = _deadband(mc.x), _deadband(mc.y)
-        e = self.fw.estimate
+        e = self.ctx.estimate
         if fwd == 0.0 and right == 0.0:
             if math.hypot(e.vel_ned_m_s[0], e.vel_ned_m_s[1]) > 0.3 and self.hold_xy is None:
                 # Brake first, then lock the position where we stopped.
@@ -68,7 +68,7 @@ class Posctl(_Manual):
             return TrajectorySetpoint(t_us, (self.hold_xy[0], self.hold_xy[1], z), (0.0, 0.0, vz),
                                       (NAN, NAN, NAN), yaw, yawrate)
         self.hold_xy = None
-        v = self.fw.params["MPC_VEL_MANUAL"]
+        v = self.ctx.params["MPC_VEL_MANUAL"]
         c, s = math.cos(e.yaw_rad), math.sin(e.yaw_rad)
         vn = v * (fwd * c - right * s)
         ve = v * (fwd * s + right * c)
@@ -80,13 +80,13 @@ class Altctl(_Manual):
     needs_local = False  # altitude from the baro-aided vertical estimate
 
     def update(self, t_us: int, dt: float):
-        mc = self.fw.manual
+        mc = self.ctx.manual
         z, vz = self._vertical(mc.z)
         yaw, yawrate = self._yaw(mc.r, dt)
         g = 9.80665
-        tilt = math.radians(self.fw.params["MPC_MAN_TILT_MAX"])
+        tilt = math.radians(self.ctx.params["MPC_MAN_TILT_MAX"])
         fwd, right = _deadband(mc.x), _deadband(mc.y)
-        e = self.fw.estimate
+        e = self.ctx.estimate
         c, s = math.cos(e.yaw_rad), math.sin(e.yaw_rad)
         a = g * math.tan(tilt)
         an = a * (fwd * c - right * s)

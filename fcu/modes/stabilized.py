@@ -19,8 +19,8 @@ class Stabilized(_Manual):
     position_controlled = False
 
     def update(self, t_us: int, dt: float):
-        p = self.fw.params
-        mc = self.fw.manual
+        p = self.ctx.params
+        mc = self.ctx.manual
         tilt = math.radians(p["MPC_MAN_TILT_MAX"])
         roll = _deadband(mc.y) * tilt
         pitch = -_deadband(mc.x) * tilt

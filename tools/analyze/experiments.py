@@ -182,12 +182,12 @@ class StepExperiment:
         if r1 or r2:
             raise RuntimeError(f"arm / takeoff refused (MAV_RESULT {r1}, {r2})")
         v.run_to(T_HOLD_US)
-        fw = v.fw
-        e = fw.estimate
-        sp = fw.traj_sp.pos_ned_m
+        bus = v.fw.bus
+        e = bus.estimate
+        sp = bus.trajectory_setpoint.pos_ned_m
         self.hold_pos = tuple(s if s == s else p_ for s, p_ in zip(sp, e.pos_ned_m))
         self.hold_yaw = e.yaw_rad
-        self.hold_thrust = fw.thrust
+        self.hold_thrust = bus.torque_setpoint.thrust_norm
         self._put(v, 0.0)
         res = v.command(mavlink.MAV_CMD_DO_SET_MODE, 1, 6, 0)
         if res:
@@ -216,7 +216,7 @@ class StepExperiment:
         return TrajectorySetpoint(t, (f32(x), f32(y), f32(z)), (NAN, NAN, NAN), (NAN, NAN, NAN), f32(self.hold_yaw), NAN)
 
     def _put(self, v: MilVehicle, value: float) -> None:
-        v.fw.offboard.put(v.fw.time_us, self._setpoint(v.fw, value))
+        v.fw.put_offboard(self._setpoint(v.fw, value))
 
     # -- the step ------------------------------------------------------------------------------------
     def finish(self, v: MilVehicle, params: dict | None = None) -> StepResult:

@@ -3,7 +3,8 @@
 STALE_US = 500_000
 
 
-def check(fw, t_us):
-    if fw.last_baro_us < 0 or t_us - fw.last_baro_us > STALE_US:
+def check(c, t_us):
+    t_baro = c.bus.sensor_times.baro_us
+    if t_baro < 0 or t_us - t_baro > STALE_US:
         return "barometer: no data"
     return None

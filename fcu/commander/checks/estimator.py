@@ -1,16 +1,16 @@
 """The estimator reports attitude (and, where the mode needs them, position) healthy."""
 
 
-def check(fw, t_us):
-    st = fw.estimator_status
+def check(c, t_us):
+    st = c.bus.estimator_status
     if st is None:
         return "estimator: starting"
     if not st.attitude_ok or not st.converged:
         return st.reason or "estimator: not converged"
-    mode = fw.commander.mode
-    needs_pos = mode.needs_local or mode.needs_global or not fw.params["COM_ARM_WO_GPS"]
+    mode = c.mode
+    needs_pos = mode.needs_local or mode.needs_global or not c.params["COM_ARM_WO_GPS"]
     if needs_pos and not st.local_position_ok:
         return st.reason or "estimator: no local position"
-    if fw.params["COM_FAST_START"] == 0 and t_us < fw.params["COM_START_T"] * 1e6:
+    if c.params["COM_FAST_START"] == 0 and t_us < c.params["COM_START_T"] * 1e6:
         return "system still starting"
     return None

@@ -3,8 +3,8 @@
 import math
 
 
-def check(fw, t_us):
-    s = fw.sensor
+def check(c, t_us):
+    s = c.bus.sensor
     if s is None:
         return None  # reported by sim_link
     ax, ay, az = s.accel_frd_m_s2

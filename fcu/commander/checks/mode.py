@@ -1,8 +1,7 @@
 """The current flight mode allows arming, and no failsafe is active."""
 
 
-def check(fw, t_us):
-    c = fw.commander
+def check(c, t_us):
     if not c.mode.can_arm:
         return f"arming not allowed in {c.mode.name}"
     if c.mode.needs_manual and not c.manual_fresh(t_us):

@@ -3,9 +3,10 @@
 STALE_US = 200_000
 
 
-def check(fw, t_us):
-    if fw.sensor is None:
+def check(c, t_us):
+    s = c.bus.sensor
+    if s is None:
         return "no sensor data yet"
-    if t_us - fw.sensor.time_us > STALE_US:
+    if t_us - s.time_us > STALE_US:
         return "sensor data stale"
     return None

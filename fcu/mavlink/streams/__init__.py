@@ -1,6 +1,7 @@
 """Outgoing telemetry, one module per message: `build(v)` translates firmware state into it.
 
-`v` is the VehicleInterface (v.fw = the Firmware, v.time_boot_ms(), v.utc_us()).
+`v` is the VehicleInterface: v.bus (the firmware's topics), v.params, v.mission, v.frame,
+v.time_us, v.time_boot_ms(), v.utc_us().
 A module may return None when it has nothing to say (e.g. HOME_POSITION before home is set).
 Default rates follow PX4's MAVLink modes: ONBOARD on the API link (API_BASE_PORT+i, what
 mavsdk scripts see), NORMAL on the GCS link and extra endpoints. Rates are in

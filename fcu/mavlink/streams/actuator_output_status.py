@@ -6,6 +6,6 @@ MSG = "ACTUATOR_OUTPUT_STATUS"
 
 
 def build(v):
-    o = v.fw.outputs
+    o = v.bus.actuator_outputs
     u = list(o.controls[:4]) + [0.0] * 28
-    return m.MAVLink_actuator_output_status_message(v.fw.time_us, 0xF if o.armed else 0, u)
+    return m.MAVLink_actuator_output_status_message(v.time_us, 0xF if o.armed else 0, u)

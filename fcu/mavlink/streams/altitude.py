@@ -7,8 +7,8 @@ NAN = float("nan")
 
 
 def build(v):
-    fw = v.fw
-    e = fw.estimate
-    amsl = fw.ref_alt_amsl_m() - e.pos_ned_m[2]
-    rel = amsl - fw.home.alt_amsl_m if fw.home.valid else -e.pos_ned_m[2]
-    return m.MAVLink_altitude_message(fw.time_us, amsl, amsl, -e.pos_ned_m[2], rel, NAN, NAN)
+    bus = v.bus
+    e = bus.estimate
+    amsl = e.ref_alt_amsl_m - e.pos_ned_m[2]
+    rel = amsl - bus.home.alt_amsl_m if bus.home.valid else -e.pos_ned_m[2]
+    return m.MAVLink_altitude_message(v.time_us, amsl, amsl, -e.pos_ned_m[2], rel, NAN, NAN)

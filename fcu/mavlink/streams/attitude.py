@@ -6,6 +6,6 @@ MSG = "ATTITUDE"
 
 
 def build(v):
-    e = v.fw.estimate
+    e = v.bus.estimate
     p, q, r = e.rates_frd_rad_s
     return m.MAVLink_attitude_message(v.time_boot_ms(), e.roll_rad, e.pitch_rad, e.yaw_rad, p, q, r)

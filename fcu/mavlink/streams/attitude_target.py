@@ -8,13 +8,13 @@ _IDLE_Q = (1.0, 0.0, 0.0, 0.0)
 
 
 def build(v):
-    fw = v.fw
-    sp = fw.att_sp
+    bus = v.bus
+    sp = bus.attitude_setpoint
     if sp is None:
         return m.MAVLink_attitude_target_message(v.time_boot_ms(), 0, _IDLE_Q, 0.0, 0.0, 0.0, 0.0)
     thrust = -sp.thrust_body[2]
     if isinstance(sp, RatesSetpoint):
         p, q, r = sp.rates_frd_rad_s
         return m.MAVLink_attitude_target_message(v.time_boot_ms(), 128, _IDLE_Q, p, q, r, thrust)
-    p, q, r = fw.rates_sp
+    p, q, r = bus.rates_setpoint.rates_frd_rad_s if bus.rates_setpoint is not None else (0.0, 0.0, 0.0)
     return m.MAVLink_attitude_target_message(v.time_boot_ms(), 0, sp.q_d_wxyz, p, q, r, thrust)

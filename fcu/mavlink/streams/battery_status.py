@@ -6,11 +6,10 @@ MSG = "BATTERY_STATUS"
 
 
 def build(v):
-    fw = v.fw
-    b = fw.battery
+    b = v.bus.battery
     if not b.valid:
         return None
-    p = fw.params
+    p = v.params
     cells = [65535] * 10
     cells[0] = min(65534, int(round(b.voltage_v * 1000)))
     if b.remaining < p["BAT_EMERGEN_THR"]:

@@ -6,4 +6,4 @@ MSG = "EXTENDED_SYS_STATE"
 
 
 def build(v):
-    return m.MAVLink_extended_sys_state_message(m.MAV_VTOL_STATE_UNDEFINED, v.fw.commander.landed_state)
+    return m.MAVLink_extended_sys_state_message(m.MAV_VTOL_STATE_UNDEFINED, v.bus.vehicle_status.landed_state)

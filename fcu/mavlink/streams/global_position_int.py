@@ -8,12 +8,12 @@ MSG = "GLOBAL_POSITION_INT"
 
 
 def build(v):
-    fw = v.fw
-    e = fw.estimate
+    bus = v.bus
+    e = bus.estimate
     if not e.global_valid:
         return None
-    lat, lon, alt = fw.local_to_global(e.pos_ned_m)
-    rel = alt - fw.home.alt_amsl_m if fw.home.valid else 0.0
+    lat, lon, alt = v.frame.to_global(e, e.pos_ned_m)
+    rel = alt - bus.home.alt_amsl_m if bus.home.valid else 0.0
     vx, vy, vz = e.vel_ned_m_s
     hdg = int(round(math.degrees(e.yaw_rad) * 100)) % 36000
     return m.MAVLink_global_position_int_message(

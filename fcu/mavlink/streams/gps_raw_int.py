@@ -8,9 +8,9 @@ MSG = "GPS_RAW_INT"
 
 
 def build(v):
-    g = v.fw.gps
+    g = v.bus.gps
     if g is None:
-        return m.MAVLink_gps_raw_int_message(v.fw.time_us, m.GPS_FIX_TYPE_NO_GPS, 0, 0, 0, 65535, 65535,
+        return m.MAVLink_gps_raw_int_message(v.time_us, m.GPS_FIX_TYPE_NO_GPS, 0, 0, 0, 65535, 65535,
                                              65535, 65535, 0)
     vn, ve, _ = g.vel_ned_m_s
     speed = math.hypot(vn, ve)

@@ -6,7 +6,7 @@ MSG = "HIGHRES_IMU"
 
 
 def build(v):
-    s = v.fw.sensor
+    s = v.bus.sensor
     if s is None:
         return None
     ax, ay, az = s.accel_frd_m_s2

@@ -6,10 +6,10 @@ MSG = "HOME_POSITION"
 
 
 def build(v):
-    h = v.fw.home
+    h = v.bus.home
     if not h.valid:
         return None
     x, y, z = h.pos_ned_m
     return m.MAVLink_home_position_message(int(round(h.lat_deg * 1e7)), int(round(h.lon_deg * 1e7)),
                                            int(round(h.alt_amsl_m * 1000)), x, y, z, [1.0, 0.0, 0.0, 0.0],
-                                           0.0, 0.0, 0.0, v.fw.time_us)
+                                           0.0, 0.0, 0.0, v.time_us)

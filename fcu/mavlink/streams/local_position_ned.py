@@ -6,7 +6,7 @@ MSG = "LOCAL_POSITION_NED"
 
 
 def build(v):
-    e = v.fw.estimate
+    e = v.bus.estimate
     if not e.local_valid:
         return None
     x, y, z = e.pos_ned_m

@@ -6,6 +6,6 @@ MSG = "MISSION_CURRENT"
 
 
 def build(v):
-    ms = v.fw.mission
-    in_mission = 1 if v.fw.commander.mode.name == "AUTO.MISSION" else 0
+    ms = v.mission
+    in_mission = 1 if v.bus.vehicle_status.in_mission else 0
     return m.MAVLink_mission_current_message(ms.current, len(ms.items), ms.state, in_mission)

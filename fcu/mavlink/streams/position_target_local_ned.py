@@ -7,7 +7,7 @@ _BITS = (1, 2, 4, 8, 16, 32, 64, 128, 256)
 
 
 def build(v):
-    sp = v.fw.traj_sp
+    sp = v.bus.trajectory_setpoint
     vals = sp.pos_ned_m + sp.vel_ned_m_s + sp.acc_ned_m_s2
     mask = 0
     out = []

@@ -6,6 +6,6 @@ MSG = "SERVO_OUTPUT_RAW"
 
 
 def build(v):
-    o = v.fw.outputs
+    o = v.bus.actuator_outputs
     pwm = [int(1000 + 1000 * u) if o.armed else 900 for u in o.controls[:4]] + [0] * 12
-    return m.MAVLink_servo_output_raw_message(v.fw.time_us & 0xFFFFFFFF, 0, *pwm)
+    return m.MAVLink_servo_output_raw_message(v.time_us & 0xFFFFFFFF, 0, *pwm)

@@ -8,10 +8,11 @@ MSG = "VFR_HUD"
 
 
 def build(v):
-    fw = v.fw
-    e = fw.estimate
+    bus = v.bus
+    e = bus.estimate
     vn, ve, vd = e.vel_ned_m_s
     speed = math.hypot(vn, ve)
-    alt = fw.ref_alt_amsl_m() - e.pos_ned_m[2]
+    alt = e.ref_alt_amsl_m - e.pos_ned_m[2]
     heading = int(round(math.degrees(e.yaw_rad))) % 360
-    return m.MAVLink_vfr_hud_message(speed, speed, heading, int(round(100 * fw.thrust)), alt, -vd)
+    return m.MAVLink_vfr_hud_message(speed, speed, heading, int(round(100 * bus.torque_setpoint.thrust_norm)), alt,
+                                     -vd)

@@ -17,10 +17,19 @@ G = "Attitude Law"
 define("ATT_CTRL_MODE", INT32, 0, 0, 2, "", "Attitude control law", G,
        values=((0, "PX4 cascade (quaternion P + rate PID)"), (1, "Euler-angle PID (seeds 000/002)"),
                (2, "Backstepping (seed 000)")))
-for _ax, _p, _i, _d in (("ROLL", 150.0, 10.0, 22.0), ("PITCH", 150.0, 10.0, 22.0), ("YAW", 36.0, 3.0, 12.0)):
-    define(f"EUL_{_ax}_P", REAL32, _p, 0.0, 100000.0, "1/s^2", f"Euler PID {_ax.lower()}: P (rad/s^2 per rad)", G)
-    define(f"EUL_{_ax}_I", REAL32, _i, 0.0, 100000.0, "1/s^3", f"Euler PID {_ax.lower()}: I (rad/s^2 per rad s)", G)
-    define(f"EUL_{_ax}_D", REAL32, _d, 0.0, 10000.0, "1/s", f"Euler PID {_ax.lower()}: D (rad/s^2 per rad/s)", G)
+define("EUL_ROLL_P", REAL32, 150.0, 0.0, 100000.0, "1/s^2", "Euler PID roll: P (rad/s^2 per rad)", G)
+define("EUL_ROLL_I", REAL32, 10.0, 0.0, 100000.0, "1/s^3", "Euler PID roll: I (rad/s^2 per rad s)", G)
+define("EUL_ROLL_D", REAL32, 22.0, 0.0, 10000.0, "1/s", "Euler PID roll: D (rad/s^2 per rad/s)", G)
+define("EUL_PITCH_P", REAL32, 150.0, 0.0, 100000.0, "1/s^2", "Euler PID pitch: P (rad/s^2 per rad)", G)
+define("EUL_PITCH_I", REAL32, 10.0, 0.0, 100000.0, "1/s^3", "Euler PID pitch: I (rad/s^2 per rad s)", G)
+define("EUL_PITCH_D", REAL32, 22.0, 0.0, 10000.0, "1/s", "Euler PID pitch: D (rad/s^2 per rad/s)", G)
+define("EUL_YAW_P", REAL32, 36.0, 0.0, 100000.0, "1/s^2", "Euler PID yaw: P (rad/s^2 per rad)", G)
+define("EUL_YAW_I", REAL32, 3.0, 0.0, 100000.0, "1/s^3", "Euler PID yaw: I (rad/s^2 per rad s)", G)
+define("EUL_YAW_D", REAL32, 12.0, 0.0, 10000.0, "1/s", "Euler PID yaw: D (rad/s^2 per rad/s)", G)
 define("EUL_I_LIM", REAL32, 30.0, 0.0, 10000.0, "rad/s^2", "Euler PID integrator limit (angular acceleration)", G)
-for _n, _c in enumerate((8.0, 20.0, 8.0, 20.0, 4.0, 14.0), start=1):
-    define(f"BS_C{_n}", REAL32, _c, 0.0, 1000.0, "1/s", f"Backstepping gain c{_n}", G)
+define("BS_C1", REAL32, 8.0, 0.0, 1000.0, "1/s", "Backstepping gain c1", G)
+define("BS_C2", REAL32, 20.0, 0.0, 1000.0, "1/s", "Backstepping gain c2", G)
+define("BS_C3", REAL32, 8.0, 0.0, 1000.0, "1/s", "Backstepping gain c3", G)
+define("BS_C4", REAL32, 20.0, 0.0, 1000.0, "1/s", "Backstepping gain c4", G)
+define("BS_C5", REAL32, 4.0, 0.0, 1000.0, "1/s", "Backstepping gain c5", G)
+define("BS_C6", REAL32, 14.0, 0.0, 1000.0, "1/s", "Backstepping gain c6", G)

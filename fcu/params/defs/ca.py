@@ -14,19 +14,31 @@ G = "Geometry"
 _L = 0.225
 _CT = 2.98e-6 * 880.0 ** 2   # k_T * w_max^2 = 2.3077 N, w_max = VEH_W_MAX
 _KM = 1.14e-7 / 2.98e-6
-# PX4 quad +: motor 1 right (CCW), 2 left (CCW), 3 front (CW), 4 rear (CW)
-_ROTORS = ((0.0, _L, _KM), (0.0, -_L, _KM), (_L, 0.0, -_KM), (-_L, 0.0, -_KM))
 
 define("CA_AIRFRAME", INT32, 0, 0, 0, "", "Airframe type for control allocation", G,
        values=((0, "Multirotor"),))
 define("CA_ROTOR_COUNT", INT32, 4, 1, 4, "", "Number of rotors", G)
-for _n, (_px, _py, _km) in enumerate(_ROTORS):
-    define(f"CA_ROTOR{_n}_PX", REAL32, _px, -100.0, 100.0, "m", f"Position of rotor {_n}, X (forward)", G)
-    define(f"CA_ROTOR{_n}_PY", REAL32, _py, -100.0, 100.0, "m", f"Position of rotor {_n}, Y (right)", G)
-    define(f"CA_ROTOR{_n}_PZ", REAL32, 0.0, -100.0, 100.0, "m", f"Position of rotor {_n}, Z (down)", G)
-    define(f"CA_ROTOR{_n}_CT", REAL32, _CT, 0.0, 100.0, "N", f"Thrust of rotor {_n} at full command", G)
-    define(f"CA_ROTOR{_n}_KM", REAL32, _km, -1.0, 1.0, "m",
-           f"Moment ratio of rotor {_n} (yaw moment / thrust), + for CCW", G)
+# PX4 quad +: motor 1 right (CCW), 2 left (CCW), 3 front (CW), 4 rear (CW)
+define("CA_ROTOR0_PX", REAL32, 0.0, -100.0, 100.0, "m", "Position of rotor 0, X (forward)", G)
+define("CA_ROTOR0_PY", REAL32, _L, -100.0, 100.0, "m", "Position of rotor 0, Y (right)", G)
+define("CA_ROTOR0_PZ", REAL32, 0.0, -100.0, 100.0, "m", "Position of rotor 0, Z (down)", G)
+define("CA_ROTOR0_CT", REAL32, _CT, 0.0, 100.0, "N", "Thrust of rotor 0 at full command", G)
+define("CA_ROTOR0_KM", REAL32, _KM, -1.0, 1.0, "m", "Moment ratio of rotor 0 (yaw moment / thrust), + for CCW", G)
+define("CA_ROTOR1_PX", REAL32, 0.0, -100.0, 100.0, "m", "Position of rotor 1, X (forward)", G)
+define("CA_ROTOR1_PY", REAL32, -_L, -100.0, 100.0, "m", "Position of rotor 1, Y (right)", G)
+define("CA_ROTOR1_PZ", REAL32, 0.0, -100.0, 100.0, "m", "Position of rotor 1, Z (down)", G)
+define("CA_ROTOR1_CT", REAL32, _CT, 0.0, 100.0, "N", "Thrust of rotor 1 at full command", G)
+define("CA_ROTOR1_KM", REAL32, _KM, -1.0, 1.0, "m", "Moment ratio of rotor 1 (yaw moment / thrust), + for CCW", G)
+define("CA_ROTOR2_PX", REAL32, _L, -100.0, 100.0, "m", "Position of rotor 2, X (forward)", G)
+define("CA_ROTOR2_PY", REAL32, 0.0, -100.0, 100.0, "m", "Position of rotor 2, Y (right)", G)
+define("CA_ROTOR2_PZ", REAL32, 0.0, -100.0, 100.0, "m", "Position of rotor 2, Z (down)", G)
+define("CA_ROTOR2_CT", REAL32, _CT, 0.0, 100.0, "N", "Thrust of rotor 2 at full command", G)
+define("CA_ROTOR2_KM", REAL32, -_KM, -1.0, 1.0, "m", "Moment ratio of rotor 2 (yaw moment / thrust), + for CCW", G)
+define("CA_ROTOR3_PX", REAL32, -_L, -100.0, 100.0, "m", "Position of rotor 3, X (forward)", G)
+define("CA_ROTOR3_PY", REAL32, 0.0, -100.0, 100.0, "m", "Position of rotor 3, Y (right)", G)
+define("CA_ROTOR3_PZ", REAL32, 0.0, -100.0, 100.0, "m", "Position of rotor 3, Z (down)", G)
+define("CA_ROTOR3_CT", REAL32, _CT, 0.0, 100.0, "N", "Thrust of rotor 3 at full command", G)
+define("CA_ROTOR3_KM", REAL32, -_KM, -1.0, 1.0, "m", "Moment ratio of rotor 3 (yaw moment / thrust), + for CCW", G)
 define("CA_MOT_IDLE", REAL32, 0.1, 0.0, 0.3, "",
        "Motor command while armed and idle (u, 0..1; the allocator's lower bound, like PWM_MIN)", G)
 define("THR_MDL_FAC", REAL32, 1.0, 0.0, 1.0, "",

@@ -30,7 +30,7 @@ def test_low_battery_returns_at_critical_and_lands_at_emergency():
     v = _airborne(params={"BAT_CAPACITY": 40.0})
     assert _run_until(v, lambda: v.fw.commander.mode.name == "AUTO.RTL", 120_000_000)
     assert v.fw.commander.failsafe == "critical battery"
-    assert v.fw.battery.remaining < v.params["BAT_CRIT_THR"]
+    assert v.fw.bus.battery.remaining < v.params["BAT_CRIT_THR"]
     assert _run_until(v, lambda: v.fw.commander.mode.name == "AUTO.LAND", 200_000_000)
     assert v.fw.commander.failsafe == "emergency battery"
     assert _run_until(v, lambda: not v.fw.commander.armed, 300_000_000)

@@ -49,8 +49,8 @@ def test_converges_from_a_bad_first_sample():
     ax, ay, az = sample.accel_frd_m_s2
     mx, my, mz = sample.mag_frd_gauss
     c2, s2 = math.cos(D(20)), math.sin(D(20))
-    sample.accel_frd_m_s2 = (ax, c * ay - s * az, s * ay + c * az)     # about body x
-    sample.mag_frd_gauss = (c2 * mx - s2 * my, s2 * mx + c2 * my, mz)  # about body z
+    sample = dataclasses.replace(sample, accel_frd_m_s2=(ax, c * ay - s * az, s * ay + c * az),  # about body x
+                                 mag_frd_gauss=(c2 * mx - s2 * my, s2 * mx + c2 * my, mz))     # about body z
     e0 = est.update_imu(sample)
     assert errors(e0, tr)[0] > 7.0 and errors(e0, tr)[1] > 15.0
     tr, e = synth.run(est, 1.0)[-1]

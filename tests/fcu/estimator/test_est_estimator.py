@@ -189,8 +189,7 @@ def test_corrupt_samples_are_skipped():
     synth.run(est, 5.0)
     for field in ("gyro_frd_rad_s", "accel_frd_m_s2", "mag_frd_gauss"):
         sample, gps, _ = synth.sample()
-        setattr(sample, field, (nan, 0.0, float("inf")))
-        sample.baro_alt_m = nan
+        sample = dataclasses.replace(sample, **{field: (nan, 0.0, float("inf"))}, baro_alt_m=nan)
         if gps is not None:
             gps = dataclasses.replace(gps, lat_deg=nan, eph_m=nan)
             est.update_gps(gps)

@@ -294,14 +294,15 @@ class Sink:
 
 def _vehicle_on(spec):
     from fcuemu.fcu.mavlink.vehicle import VehicleInterface
+    from fcuemu.fcu.tasks import SHELL, add_tasks
     from fcuemu.tools.mil import MilVehicle
 
     mil = MilVehicle("luukkonen", seed=1, log=False)
     ep = Endpoint("gcs", Sink(), 1)
     ep.link_spec = parse_link_spec(spec)
     v = VehicleInterface(mil.fw, [ep], sysid=1, link_config=LinkConfig(seed=1))
-    v.add_tasks(mil.sched)
-    return mil, v, v.links[0]
+    add_tasks(mil.sched, v.tasks(), owners=(SHELL,), complete=False)
+    return mil, v, v.links.links[0]
 
 
 def _delivered(ls, since):

@@ -1,5 +1,6 @@
 """Offboard setpoint decoding: type_mask -> NaN components, frames, attitude vs body rates."""
 
+import dataclasses
 import math
 
 import pytest
@@ -63,29 +64,25 @@ def test_offset_and_body_frames():
         local_ned_setpoint(local(2552, m.MAV_FRAME_GLOBAL_INT), 0, e)
 
 
-class _Fw:
-    def __init__(self):
-        class H:
-            valid, alt_amsl_m = True, 500.0
-        self.home = H()
-        self.estimate = est()
-        self.estimate.global_valid = True
+class _Home:
+    valid, alt_amsl_m = True, 500.0
 
-    def global_to_local(self, lat, lon, alt):
+
+class _Frame:
+    def to_local(self, est, lat, lon, alt):
         return ((lat - 47.0) * 111_000.0, (lon - 8.0) * 75_000.0, 500.0 - alt)
 
 
 def test_global_int_frames():
-    fw = _Fw()
+    e = dataclasses.replace(est(), global_valid=True)
     msg = m.MAVLink_set_position_target_global_int_message(0, 1, 1, m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, 2552,
                                                            470001000, 80002000, 10.0, 0, 0, 0, 0, 0, 0, 1.0, 0)
-    out = global_int_setpoint(msg, 0, fw)
+    out = global_int_setpoint(msg, 0, e, _Home(), _Frame())
     assert out.pos_ned_m == pytest.approx((11.1, 15.0, -10.0))
     msg.coordinate_frame = m.MAV_FRAME_GLOBAL_INT
-    assert global_int_setpoint(msg, 0, fw).pos_ned_m[2] == pytest.approx(490.0)
-    fw.estimate.global_valid = False
+    assert global_int_setpoint(msg, 0, e, _Home(), _Frame()).pos_ned_m[2] == pytest.approx(490.0)
     with pytest.raises(SetpointError):
-        global_int_setpoint(msg, 0, fw)
+        global_int_setpoint(msg, 0, dataclasses.replace(e, global_valid=False), _Home(), _Frame())
 
 
 def test_attitude_and_rates():

@@ -1,0 +1,61 @@
+"""A flight mode on its own: a real ModeContext over a bus whose topics the test sets."""
+
+import dataclasses
+
+import pytest
+
+from fcuemu.fcu.estimator.geo import LocalFrame
+from fcuemu.fcu.mission.store import MissionStore
+from fcuemu.fcu.modes.context import CruiseSpeed, ModeContext
+from fcuemu.fcu.params import ParamRegistry
+from fcuemu.fcu.topics import Bus, Estimate, Home
+
+HOME = (47.397742, 8.545594, 488.0)
+
+
+class Ctx:
+    """The context a mode gets, plus helpers to place the vehicle and read what the mode said."""
+
+    def __init__(self):
+        self.bus = Bus()
+        self.params = ParamRegistry()
+        self.mission = MissionStore()
+        self.events = []
+        self.ctx = ModeContext(self.bus, self.params, self.mission, LocalFrame(), CruiseSpeed(self.params),
+                               lambda sev, text: self.events.append(text))
+        self.place((0.0, 0.0, 0.0))
+        self.bus.home = Home(True, HOME[0], HOME[1], HOME[2], (0.0, 0.0, 0.0), 0.0, 1)
+
+    def place(self, pos, vel=(0.0, 0.0, 0.0), yaw=0.0, *, landed=False, local=True):
+        import math
+
+        self.bus.estimate = Estimate(time_us=0, q_wxyz=(math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)), yaw_rad=yaw,
+                                     pos_ned_m=tuple(pos), vel_ned_m_s=tuple(vel), ref_lat_deg=HOME[0],
+                                     ref_lon_deg=HOME[1], ref_alt_amsl_m=HOME[2], attitude_valid=True,
+                                     local_valid=local, global_valid=local)
+        self.bus.vehicle_status = dataclasses.replace(self.bus.vehicle_status, landed=landed, armed=True)
+
+    def fly(self, mode, seconds, dt=0.02, follow=True):
+        """Run the mode for `seconds`; with `follow`, the vehicle sits on each position setpoint (a perfect
+        position controller), so a mode's own progress logic runs as in flight."""
+        sp = None
+        t = 0
+        for _ in range(int(round(seconds / dt))):
+            t += int(dt * 1e6)
+            sp = mode.update(t, dt)
+            if follow and hasattr(sp, "pos_ned_m"):
+                e = self.bus.estimate
+                pos = tuple(p if p == p else q for p, q in zip(sp.pos_ned_m, e.pos_ned_m))
+                vel = tuple(v if v == v else 0.0 for v in sp.vel_ned_m_s)
+                if sp.pos_ned_m[2] != sp.pos_ned_m[2] and sp.vel_ned_m_s[2] == sp.vel_ned_m_s[2]:
+                    pos = (pos[0], pos[1], pos[2] + sp.vel_ned_m_s[2] * dt)
+                self.bus.estimate = dataclasses.replace(e, pos_ned_m=pos, vel_ned_m_s=vel)
+            if mode.completed:
+                break
+        return sp
+
+
+@pytest.fixture
+def ctx():
+    return Ctx()
+
