@@ -29,7 +29,7 @@ from fcuemu.iolib.wire import API_BASE_PORT, GCS_PORT, HIL_BASE_PORT, SIM_COMMAN
 from .core import Firmware
 from .mavlink.dialect import mavlink
 from .mavlink.endpoint import Endpoint
-from .mavlink.linkemu import LinkConfig
+from .mavlink.linkspec import LinkConfig
 from .mavlink.hil import battery_from_hil, gps_from_hil, sensor_from_fields, sensor_from_hil
 from fcuemu.iolib.transport import TransportError
 from .mavlink.vehicle import VehicleInterface

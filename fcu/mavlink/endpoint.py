@@ -14,7 +14,7 @@ rejects (unsigned where a signature is required, a bad signature, a replay) is n
 it counts in `stats.rx_rejected` and is not scanned again.
 
 `Endpoint.open` takes a URL with an optional link spec after a semicolon,
-``udpin:0.0.0.0:14560;loss=0.2,latency=80ms`` (see linkemu.py); the spec is kept in
+``udpin:0.0.0.0:14560;loss=0.2,latency=80ms`` (see linkspec.py); the spec is kept in
 `link_spec` for the VehicleInterface, which puts the link under emulation.
 """
 
@@ -23,7 +23,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from .dialect import mavlink
-from .linkemu import parse_link_spec, split_url
+from .linkspec import parse_link_spec, split_url
 from fcuemu.iolib.transport import open_transport
 
 
@@ -76,7 +76,7 @@ class Endpoint:
         self._bad_run = 0  # bytes of the current stretch of garbage, not yet counted
         self._out: list[bytes] = []  # queued frames (queue / flush)
         self._out_len = 0
-        self.link_spec = None  # linkemu.LinkSpec from `URL;spec`, or None
+        self.link_spec = None  # linkspec.LinkSpec from `URL;spec`, or None
 
     @classmethod
     def open(cls, name: str, url: str, sysid: int, compid: int = 1, tlog=None,

@@ -27,7 +27,9 @@ from ..commander.result import ACCEPTED, IN_PROGRESS, UNSUPPORTED, DENIED, Comma
 from ..topics import ManualControl
 from . import commands
 from .dialect import mavlink as m
-from .linkemu import EmulatedTransport, LinkConfig, LinkEmulator, link_spec_for
+from .emulated import EmulatedTransport
+from .linkemu import LinkEmulator
+from .linkspec import LinkConfig, link_spec_for
 from .mission import MissionServer
 from .offboard import OffboardHandler
 from .params import ParamServer

@@ -1,5 +1,6 @@
-"""Link emulation (fcu/mavlink/linkemu.py) in vehicle time: bandwidth, buffer, loss, latency, corruption, down/up,
-RADIO_STATUS, determinism; and the fcu's PX4-style rate control on top of it (in-process, with the plant)."""
+"""Link emulation (fcu/mavlink: linkspec.py, linkemu.py, emulated.py) in vehicle time: bandwidth, buffer, loss,
+latency, corruption, down/up, RADIO_STATUS, determinism; and the fcu's PX4-style rate control on top of it
+(in-process, with the plant)."""
 
 import statistics
 
@@ -7,8 +8,9 @@ import pytest
 
 from fcuemu.fcu.mavlink.dialect import mavlink as m
 from fcuemu.fcu.mavlink.endpoint import Endpoint
-from fcuemu.fcu.mavlink.linkemu import (RADIO_COMPID, RADIO_SYSID, EmulatedTransport, LinkConfig, LinkEmulator,
-                                 LinkSpecError, parse_link_spec, sik_units, split_url)
+from fcuemu.fcu.mavlink.emulated import EmulatedTransport
+from fcuemu.fcu.mavlink.linkemu import RADIO_COMPID, RADIO_SYSID, LinkEmulator, sik_units
+from fcuemu.fcu.mavlink.linkspec import LinkConfig, LinkSpecError, parse_link_spec, split_url
 
 TICK = 4000
 
