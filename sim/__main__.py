@@ -88,7 +88,8 @@ def main(argv=None) -> int:
 def run(args) -> int:
     signal.signal(signal.SIGTERM, _interrupt)
     from .airframe import load_airframe
-    from .link import SimLink, STATE_LOG_COLUMNS
+    from .hilwire import STATE_LOG_COLUMNS
+    from .link import SimLink
     from .plant import Plant, PlantConfig
     from fcuemu.iolib.steplog import StepLog
 

@@ -1,6 +1,6 @@
 """The sim's end of PX4's simulator interface: HIL MAVLink, lockstep, pacing, time control.
 
-Frame conversion happens here and only here: the plant speaks NED/FRD floats,
+Frame conversion happens in hilwire.py and only there: the plant speaks NED/FRD floats,
 the wire speaks HIL_SENSOR / HIL_GPS / HIL_STATE_QUATERNION (MAVLink units).
 
 Lockstep cycle k (one control period, default 4 ms):
@@ -15,16 +15,8 @@ re-offers sample 0: vehicle time starts with the firmware, so a run is a functio
 inputs and seed, never of start-up timing. In real-time mode (no lockstep) the physics
 freewheels at speed x wall clock with the latest controls.
 
-Disturbances (scenarios): COMMAND_LONG `SIM_DISTURB_CMD` (iolib.wire, MAV_CMD_USER_2), param1 =
-1 wind (param2..4 = N, E, D m/s, param5 = gust std m/s) or 2 fault (param2 = FAULT_IDS key,
-param3 = value); acked at once.
-
-Time control (PX4 has none; CI users miss it most): COMMAND_LONG `SIM_CONTROL_CMD`
-(iolib.wire, MAV_CMD_USER_1) on this link, relayed by the fcu from its clients:
-  param1 = 0 run, 1 pause, 2 step param2 periods then pause; param3 = speed factor
-  (NaN or < 0 keeps it). The COMMAND_ACK comes when the action is done (for a step:
-  once the steps ran and the sim is paused again); its result_param2 is the vehicle
-  time in ms. A paused sim keeps the link alive with heartbeats.
+Disturbances and time control (run, pause, step, speed) arrive as COMMAND_LONG on this link;
+commands.py serves them.
 
 A firmware silent for `peer_timeout_s` (wall clock) ends the sim with exit status 3
 and a message naming it: never a hang.
@@ -32,7 +24,6 @@ and a message naming it: never a hang.
 
 from __future__ import annotations
 
-import math
 import select
 import sys
 import time
@@ -42,8 +33,10 @@ from pymavlink.dialects.v20 import common as mavlink
 from fcuemu.iolib.fast import Decoder, Encoder
 from fcuemu.iolib.spin import SpinGovernor
 from fcuemu.iolib.transport import UdpIn, open_transport
-from fcuemu.iolib.wire import (DISTURB_FAULT, DISTURB_WIND, FAULT_IDS, SIM_COMPID, SIM_CONTROL_CMD, SIM_DISTURB_CMD,
-                               SIM_PAUSE, SIM_RUN, SIM_STEP)
+from fcuemu.iolib.wire import SIM_COMPID
+
+from .commands import SimCommands
+from .hilwire import battery_fields, hil_gps_fields, hil_sensor_fields, hil_state_quaternion_fields
 
 RESEND_S = 0.1
 # Busy-wait this long for the controls before blocking (iolib spin_readable): cheaper than being
@@ -75,7 +68,7 @@ def udp_server(host: str, port: int) -> UdpIn:
     return UdpIn(host, port, single_peer=True)
 
 
-class SimLink:
+class SimLink(SimCommands):
     """Runs the plant against the firmware over one HIL transport."""
 
     def __init__(self, plant, transport, *, sysid: int = 1, speed: float = 1.0, lockstep: bool = True,
@@ -139,17 +132,8 @@ class SimLink:
         return [b"".join(parts), sensor] if parts else [sensor]
 
     def _truth_msg(self):
-        tr = self.plant.truth()
-        qw, qx, qy, qz = tr.q_wxyz
-        p, q, r = tr.rates_frd_rad_s
-        vn, ve, vd = tr.vel_ned_m_s
-        ax, ay, az = tr.accel_frd_m_s2
-        g0 = 9.80665
         return mavlink.MAVLink_hil_state_quaternion_message(
-            self.plant.time_us, [qw, qx, qy, qz], p, q, r,
-            int(round(tr.lat_deg * 1e7)), int(round(tr.lon_deg * 1e7)), int(round(tr.alt_amsl_m * 1000.0)),
-            _i16(vn * 100.0), _i16(ve * 100.0), _i16(vd * 100.0), 0, 0,
-            _i16(ax / g0 * 1000.0), _i16(ay / g0 * 1000.0), _i16(az / g0 * 1000.0))
+            *hil_state_quaternion_fields(self.plant.truth(), self.plant.time_us))
 
     def _send_msg(self, msg) -> None:
         """Send one pymavlink message (pack() uses the sequence number; only send() would advance it)."""
@@ -244,74 +228,6 @@ class SimLink:
             return True
         self.stats["stale_controls"] += 1
         return False
-
-    def _disturb(self, m) -> int:
-        kind = int(m.param1) if not math.isnan(m.param1) else -1
-        if kind == DISTURB_WIND:
-            gust = 0.0 if math.isnan(m.param5) else m.param5
-            self.plant.set_wind((m.param2, m.param3, m.param4), gust)
-            return mavlink.MAV_RESULT_ACCEPTED
-        if kind == DISTURB_FAULT:
-            name = FAULT_IDS.get(int(m.param2) if not math.isnan(m.param2) else -1)
-            if name is None:
-                return mavlink.MAV_RESULT_DENIED
-            value = m.param3 if name.endswith("efficiency") else bool(m.param3 >= 0.5)
-            self.plant.set_fault(name, value)
-            return mavlink.MAV_RESULT_ACCEPTED
-        return mavlink.MAV_RESULT_DENIED
-
-    def _command(self, m) -> None:
-        if m.command == SIM_DISTURB_CMD:
-            self._ack(m.command, self._disturb(m), m.get_srcSystem(), m.get_srcComponent())
-            return
-        if m.command != SIM_CONTROL_CMD:
-            self._ack(m.command, mavlink.MAV_RESULT_UNSUPPORTED, m.target_system, m.get_srcComponent(),
-                      m.get_srcSystem())
-            return
-        action = int(m.param1) if not math.isnan(m.param1) else -1
-        if not math.isnan(m.param3) and m.param3 >= 0:
-            self.speed = float(m.param3)
-            self._restart_pacing()
-        src = (m.get_srcSystem(), m.get_srcComponent())
-        if action == SIM_RUN:
-            self.paused = False
-            self.steps_left = -1
-            self._restart_pacing()
-            self._ack(m.command, mavlink.MAV_RESULT_ACCEPTED, *src)
-        elif action == SIM_PAUSE:
-            self.paused = True
-            self.steps_left = -1
-            self._send_msg(self._truth_msg())
-            self._ack(m.command, mavlink.MAV_RESULT_ACCEPTED, *src)
-        elif action == SIM_STEP:
-            n = int(m.param2) if not math.isnan(m.param2) else 1
-            if n < 0:
-                self._ack(m.command, mavlink.MAV_RESULT_DENIED, *src)
-                return
-            self.paused = False
-            self.steps_left = n
-            self.pending_ack = (m.command,) + src
-            self._restart_pacing()
-            if n == 0:
-                self._finish_steps()
-        elif action == -1:  # only a speed change
-            self._ack(m.command, mavlink.MAV_RESULT_ACCEPTED, *src)
-        else:
-            self._ack(m.command, mavlink.MAV_RESULT_DENIED, *src)
-
-    def _finish_steps(self) -> None:
-        self.paused = True
-        self.steps_left = -1
-        self._send_msg(self._truth_msg())
-        if self.pending_ack:
-            cmd, sysid, compid = self.pending_ack
-            self.pending_ack = None
-            self._ack(cmd, mavlink.MAV_RESULT_ACCEPTED, sysid, compid)
-
-    def _ack(self, command, result, target_system, target_component, *_):
-        t_ms = self.plant.time_us // 1000
-        self._send_msg(mavlink.MAVLink_command_ack_message(
-            command, result, 0, min(t_ms, 2**31 - 1), target_system, target_component))
 
     def _restart_pacing(self) -> None:
         self.wall0 = time.monotonic()
@@ -451,44 +367,3 @@ class SimLink:
     def summary(self) -> dict:
         return {"sim_time_s": (self.plant.time_us) / 1e6, **self.stats, "spin_backoffs": self.spin.backoffs,
                 "exit": self.exit_reason}
-
-
-STATE_LOG_COLUMNS = (["t_us", "x", "y", "z", "vx", "vy", "vz", "qw", "qx", "qy", "qz", "p", "q", "r",
-                      "w1", "w2", "w3", "w4", "on_ground", "u1", "u2", "u3", "u4", "armed"])
-
-
-# -- plant readings -> MAVLink field values (the one place the wire's units are chosen) --------
-def hil_sensor_fields(s) -> tuple:
-    """HIL_SENSOR arguments, in pymavlink's order, from a SensorReading."""
-    ax, ay, az = s.accel_frd_m_s2
-    gx, gy, gz = s.gyro_frd_rad_s
-    mx, my, mz = s.mag_frd_gauss
-    return (s.time_us, ax, ay, az, gx, gy, gz, mx, my, mz, s.abs_pressure_hpa, 0.0, s.pressure_alt_m,
-            s.temperature_c, s.fields_updated, 0)
-
-
-def hil_gps_fields(g) -> tuple:
-    """HIL_GPS arguments from a GpsReading: degE7, mm, cm, cm/s, cdeg."""
-    vn, ve, vd = g.vel_ned_m_s
-    vel = math.sqrt(vn * vn + ve * ve)
-    cog = (math.degrees(math.atan2(ve, vn)) % 360.0) if vel > 0.05 else 0.0
-    return (g.time_us, g.fix_type, int(round(g.lat_deg * 1e7)), int(round(g.lon_deg * 1e7)),
-            int(round(g.alt_amsl_m * 1000.0)), _u16(g.eph_m * 100.0), _u16(g.epv_m * 100.0),
-            _u16(vel * 100.0), _i16(vn * 100.0), _i16(ve * 100.0), _i16(vd * 100.0),
-            _u16(cog * 100.0), g.satellites, 0, 0)
-
-
-def battery_fields(b) -> tuple:
-    """BATTERY_STATUS arguments from a BatteryReading (the sim's power module): mV, cA, mAh, %."""
-    cells = [65535] * 10
-    cells[0] = min(65534, int(round(b.voltage_v * 1000.0)))
-    return (0, mavlink.MAV_BATTERY_FUNCTION_ALL, mavlink.MAV_BATTERY_TYPE_LIPO, 2500, cells,
-            int(round(b.current_a * 100.0)), int(round(b.consumed_mah)), -1, int(round(b.remaining * 100.0)))
-
-
-def _u16(v: float) -> int:
-    return 0 if v < 0 else (65534 if v > 65534 else int(round(v)))
-
-
-def _i16(v: float) -> int:
-    return -32767 if v < -32767 else (32767 if v > 32767 else int(round(v)))

@@ -2,7 +2,7 @@
 
 Exactly the lockstep cycle of the two processes, in the same order, with the same
 translation code on both ends: the plant's readings become the wire's field values
-with sim.link's functions, the values are quantized as MAVLink carries them
+with sim.hilwire's functions, the values are quantized as MAVLink carries them
 (float fields to float32; the field types come from pymavlink's message
 definitions), and fcu.mavlink.hil turns them into the firmware's topics. Commands go
 through the fcu's own MAVLink command handlers with float32 parameters. So a MIL run
@@ -28,7 +28,7 @@ from fcuemu.fcu.mavlink.hil import battery_from_hil, gps_from_hil, sensor_from_h
 from fcuemu.fcu.params import ParamRegistry
 from fcuemu.fcu.scheduler import Scheduler
 from fcuemu.sim.airframe import Airframe, load_airframe
-from fcuemu.sim.link import STATE_LOG_COLUMNS, battery_fields, hil_gps_fields, hil_sensor_fields
+from fcuemu.sim.hilwire import STATE_LOG_COLUMNS, battery_fields, hil_gps_fields, hil_sensor_fields
 from fcuemu.sim.plant import Plant, PlantConfig
 
 from .airframes import fcu_defaults
