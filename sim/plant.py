@@ -53,7 +53,7 @@ class PlantConfig:
     gps_fix_delay_s: float = 0.0
     initial_pos_ned_m: tuple = (0.0, 0.0, 0.0)
     initial_yaw_rad: float = 0.0
-    # Additions beyond the brief:
+    # Environment constants and the battery at t = 0:
     gravity_m_s2: float = G0
     mag_field_ned_gauss: tuple = ZURICH_MAG_NED_GAUSS
     gust_tau_s: float = 2.0          # assumed: gust correlation time (Dryden L/V ~ 20 m / 10 m/s)
