@@ -36,7 +36,7 @@ from .core import Firmware
 from .mavlink.dialect import mavlink
 from .mavlink.endpoint import Endpoint
 from .mavlink.hil import battery_from_hil, gps_from_hil, sensor_from_fields, sensor_from_hil
-from .mavlink.linkemu import LinkConfig
+from .mavlink.linkspec import LinkConfig
 from .mavlink.vehicle import VehicleInterface
 from .params import ParamError, ParamRegistry
 from .scheduler import Scheduler

@@ -7,7 +7,7 @@ their estimated bandwidth exceeds it, and RADIO_STATUS from a telemetry radio on
 (a real SiK, or the emulator's) scales them further while the radio's transmit buffer
 runs low (txbuf < 25 %: x0.8, < 35 %: x0.975, > 50 %: x1.025 per report, 1..100 %); the
 product, 5..100 %, stretches every stream's interval except HEARTBEAT's. A link whose
-spec asks for emulation runs through a LinkEmulator (linkemu.py), advanced every tick by
+spec asks for emulation runs through a LinkEmulator (linkemu.py, wrapped by emulated.py), advanced every tick by
 the `link_emu` task; MAVLink 2 signing (signing.py) is applied to every link here.
 """
 
@@ -18,7 +18,9 @@ import sys
 from fcuemu.iolib.wire import LINK_DOWN, LINK_SET, LINK_SET_RADIO, LINK_UP
 
 from ..commander.result import ACCEPTED, DENIED, CommandResult
-from .linkemu import EmulatedTransport, LinkConfig, LinkEmulator, link_spec_for
+from .emulated import EmulatedTransport
+from .linkemu import LinkEmulator
+from .linkspec import LinkConfig, link_spec_for
 from .signing import VehicleSigning
 from .streams import CONST_RATE, FRAME_BYTES, NORMAL_RATES, ONBOARD_RATES, SIGNATURE_BYTES
 

@@ -19,7 +19,7 @@ from ..topics import ManualControl
 from . import commands
 from .dialect import mavlink as m
 from .links import Links
-from .linkemu import LinkConfig
+from .linkspec import LinkConfig
 from .mission import MissionServer
 from .offboard import OffboardHandler
 from .params import ParamServer
