@@ -66,6 +66,7 @@ def _stats(values: list) -> dict:
 
 def run(args) -> int:
     from . import clients, lockstep
+    from .control import run as control_run
     from .plant import measure as plant_measure
 
     wanted = set(filter(None, args.only.split(","))) or {"lockstep_udp", "lockstep_pty", "mil", "micro", "realtime",
@@ -94,8 +95,6 @@ def run(args) -> int:
     if "mil" in wanted:
         rep("mil_rtf", lambda: lockstep.mil_rtf(args.seconds), "rtf")
     if "micro" in wanted:
-        from fcuemu.fcu.control.bench import run as control_run
-
         rep("plant_rk4_us", lambda: plant_measure("luukkonen", 20000, 1), "rk4_us")
         rep("plant_cycle_us", lambda: plant_measure("luukkonen", 20000, 1), "cycle_us")
         rep("control_chain_us", lambda: control_run(20000), "chain.step")

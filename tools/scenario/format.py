@@ -106,7 +106,7 @@ class Scenario:
         """Parameters to set before the first step: the controller choice, the preset, then [params]."""
         out = {"ATT_CTRL_MODE": CONTROLLERS[self.controller]}
         if self.preset:
-            from fcuemu.fcu.control.airframe_gains import SEED000_PRESETS
+            from ..airframes import SEED000_PRESETS
 
             key = "backstepping" if self.controller == "backstepping" else self.controller
             if self.preset != "seed000" or key not in SEED000_PRESETS:

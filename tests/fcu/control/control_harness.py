@@ -9,13 +9,13 @@ from __future__ import annotations
 
 import math
 
-from fcuemu.fcu.control.airframe_gains import airframe_params_from
 from fcuemu.fcu.control.chain import ControlChain
 from fcuemu.fcu.params import ParamRegistry
 from fcuemu.fcu.topics import AttitudeSetpoint, Estimate, TrajectorySetpoint
 from fcuemu.sim.airframe import load_airframe
 from fcuemu.sim.dynamics import body_to_world, euler_from_quat
 from fcuemu.sim.plant import Plant, PlantConfig
+from fcuemu.tools.airframes import airframe_params_from
 
 DT_US = 4000
 DT = DT_US * 1e-6

@@ -5,9 +5,9 @@ import math
 import pytest
 
 from control_harness import AIRFRAMES, Run, step_metrics
-from fcuemu.fcu.control.airframe_gains import SEED000_PRESETS, SEED000_TABLES
 from fcuemu.fcu.control.attitude import euler_to_quat
 from fcuemu.fcu.topics import AttitudeSetpoint, TrajectorySetpoint
+from fcuemu.tools.airframes import SEED000_PRESETS, SEED000_TABLES
 
 MODES = (0, 1, 2)
 

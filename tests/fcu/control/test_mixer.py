@@ -4,9 +4,9 @@ import random
 
 import pytest
 
-from fcuemu.fcu.control.airframe_gains import model_params
 from fcuemu.fcu.control.mixer import Allocation, AllocationError, Mixer, MixerConfig, Rotor
 from fcuemu.fcu.params import ParamRegistry
+from fcuemu.tools.airframes import model_params
 
 X = 0.15
 

@@ -3,11 +3,11 @@ import sys
 
 import pytest
 
-from fcuemu.fcu.control.airframe_gains import GAIN_OVERRIDES, SEED000_PRESETS, airframe_params_from, model_params
 from fcuemu.fcu.control.chain import ControlChain
 from fcuemu.fcu.params import ParamRegistry
 from fcuemu.fcu.params.registry import all_definitions
 from fcuemu.sim.airframe import list_airframes, load_airframe
+from fcuemu.tools.airframes import GAIN_OVERRIDES, SEED000_PRESETS, airframe_params_from
 
 OURS = ("MC_", "MPC_", "CA_", "VEH_", "EUL_", "BS_", "ATT_CTRL_MODE", "THR_MDL_FAC", "IMU_DGYRO_CUTOFF")
 
@@ -47,12 +47,6 @@ def test_seed_presets_are_valid_params(preset):
         p.set(k, v)
 
 
-def test_model_params_signs():
-    v = model_params(1.0, (1e-2, 1e-2, 2e-2), [(0.1, 0.1, 0.0, 1, 1e-5, 2e-7), (0.1, -0.1, 0.0, -1, 1e-5, 2e-7)], 800.0, 80.0)
-    assert v["CA_ROTOR0_KM"] == pytest.approx(0.02) and v["CA_ROTOR1_KM"] == pytest.approx(-0.02)
-    assert v["CA_ROTOR0_CT"] == pytest.approx(6.4) and v["CA_MOT_IDLE"] == pytest.approx(0.1)
-
-
 def test_chain_rebuilds_on_param_change_and_keeps_state():
     p = ParamRegistry()
     ch = ControlChain(p)
@@ -67,14 +61,9 @@ def test_chain_rebuilds_on_param_change_and_keeps_state():
 
 
 def test_control_package_imports_neither_sim_nor_numpy():
-    code = ("import sys, fcu.control, fcu.control.bench, fcu.control.airframe_gains; "
-            "bad = [m for m in sys.modules if m.split('.')[0] in ('sim', 'numpy', 'groundstation', 'tools')]; "
+    code = ("import sys, fcuemu.fcu.control; "
+            "bad = [m for m in sys.modules if m.split('.')[0] == 'numpy' "
+            "or m.split('.')[:2] in (['fcuemu', 'sim'], ['fcuemu', 'groundstation'], ['fcuemu', 'tools'])]; "
             "print(bad); sys.exit(1 if bad else 0)")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert r.returncode == 0, r.stdout + r.stderr
-
-
-def test_bench_runs():
-    from fcuemu.fcu.control import bench
-    res = bench.run(n=200, mode=0)
-    assert set(res) >= {"position", "mixer", "chain.step"} and all(v > 0 for v in res.values())

@@ -1,4 +1,4 @@
-"""Per-step cost of the control chain: ``python -m fcuemu.fcu.control.bench [--n N] [--mode M]``.
+"""Per-step cost of the control chain: ``python -m fcuemu.tools.bench.control [--n N] [--mode M]``.
 
 Times each stage (position, attitude + rate, mixer) on a representative flying state
 (tilted, moving, non-zero errors, mixer not saturated and saturated), best of 5 runs of
@@ -11,10 +11,10 @@ import argparse
 import math
 import time
 
-from ..params import ParamRegistry
-from ..topics import Estimate, TrajectorySetpoint
-from .attitude import euler_to_quat
-from .chain import ControlChain
+from fcuemu.fcu.control.attitude import euler_to_quat
+from fcuemu.fcu.control.chain import ControlChain
+from fcuemu.fcu.params import ParamRegistry
+from fcuemu.fcu.topics import Estimate, TrajectorySetpoint
 
 DT = 0.004
 

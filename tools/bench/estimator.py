@@ -1,4 +1,4 @@
-"""Cost of the estimator per IMU step: python -m fcuemu.fcu.estimator.bench [--seconds S] [--repeat N]
+"""Cost of the estimator per IMU step: python -m fcuemu.tools.bench.estimator [--seconds S] [--repeat N]
 
 Feeds pre-built samples at the sim's rates (IMU 250 Hz, mag 100 Hz, baro 50 Hz, GPS 10 Hz) of
 a vehicle hovering and rocking gently, after convergence, and reports microseconds per step:
