@@ -73,8 +73,8 @@ def model_params(mass_kg: float, inertia_kg_m2, rotors, omega_max_rad_s: float,
         raise ValueError(f"{len(rotors)} rotors: the firmware has parameters for {len(ROTOR_PARAMS)}")
     ixx, iyy, izz = inertia_kg_m2
     out: dict[str, float] = {
-        "VEH_MASS": mass_kg, "VEH_IXX": ixx, "VEH_IYY": iyy, "VEH_IZZ": izz,
-        "VEH_JR": rotor_inertia_kg_m2, "VEH_W_MAX": omega_max_rad_s,
+        "VEH_IXX": ixx, "VEH_IYY": iyy, "VEH_IZZ": izz, "VEH_JR": rotor_inertia_kg_m2,
+        "VEH_W_MAX": omega_max_rad_s,
         "CA_ROTOR_COUNT": len(rotors),
         "CA_MOT_IDLE": (omega_min_rad_s / omega_max_rad_s) if omega_max_rad_s > 0 else 0.0,
     }

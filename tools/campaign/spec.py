@@ -593,7 +593,7 @@ def _airframe_name(af) -> str:
 def _nominal_firmware_params(base: dict, af_choice, perturbed_doc: dict) -> dict:
     """The firmware's airframe-derived parameters from the unperturbed airframe, where they differ.
 
-    The launcher derives the firmware's model (mass, inertia, rotor geometry, hover thrust) from
+    The launcher derives the firmware's model (inertia, rotor geometry, hover thrust) from
     the plant's airframe file; a robustness campaign perturbs the plant, not what the firmware
     was configured for, so those parameters are pinned to the nominal airframe's values."""
     from fcuemu.sim.airframe import parse_airframe

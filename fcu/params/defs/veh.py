@@ -1,6 +1,6 @@
 """VEH_*: the firmware's model of the vehicle (not in PX4; the seed attitude laws need it).
 
-Defaults: the `luukkonen` airframe (m 0.468 kg, I = diag(4.856e-3, 4.856e-3, 8.801e-3),
+Defaults: the `luukkonen` airframe (I = diag(4.856e-3, 4.856e-3, 8.801e-3),
 J_r 3.357e-5, k_T 2.98e-6, w_max 880 rad/s for thrust-to-weight 2, as sim/airframes/luukkonen.toml). The launcher sets
 them per airframe.
 """
@@ -9,7 +9,6 @@ from ..registry import REAL32, define
 
 G = "Vehicle Model"
 
-define("VEH_MASS", REAL32, 0.468, 0.01, 100.0, "kg", "Vehicle mass", G)
 define("VEH_IXX", REAL32, 4.856e-3, 1e-6, 10.0, "kg m^2", "Moment of inertia about body x", G)
 define("VEH_IYY", REAL32, 4.856e-3, 1e-6, 10.0, "kg m^2", "Moment of inertia about body y", G)
 define("VEH_IZZ", REAL32, 8.801e-3, 1e-6, 10.0, "kg m^2", "Moment of inertia about body z", G)

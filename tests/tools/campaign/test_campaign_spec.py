@@ -11,6 +11,7 @@ import textwrap
 
 import pytest
 
+from fcuemu.tools.airframes import fcu_defaults
 from fcuemu.tools.campaign import spec
 from fcuemu.tools.campaign.spec import CampaignError
 
@@ -173,7 +174,8 @@ def test_airframe_overrides_change_the_plant_and_pin_the_firmware_to_the_nominal
     assert doc["sensors"]["gps"]["noise_std_h_m"]["value"] == pytest.approx(0.1)
     assert doc["sensors"]["gyro"]["bias_std"]["value"] == pytest.approx(0.002)  # not noise: unchanged
     fw = r.spec["firmware_params"]
-    assert fw["VEH_MASS"] == pytest.approx(0.468)  # what the firmware was configured for
+    # what the firmware was configured for: the hover thrust of the nominal mass (0.468 kg)
+    assert fw["MPC_THR_HOVER"] == pytest.approx(fcu_defaults("luukkonen")["MPC_THR_HOVER"])
     assert "MPC_THR_HOVER" in fw
     same = campaign(tmp_path, """
         firmware_airframe = "same"
@@ -196,7 +198,7 @@ def test_the_airframe_document_writes_back_to_an_airframe_the_sim_loads(tmp_path
     af = load_airframe(raw["airframe"])
     assert af.mass_kg == pytest.approx(0.5)
     assert af.rotors[0].y_m == pytest.approx(0.25)
-    assert raw["params"]["VEH_MASS"] == pytest.approx(0.468)
+    assert raw["params"]["MPC_THR_HOVER"] == pytest.approx(fcu_defaults("luukkonen")["MPC_THR_HOVER"])
     assert raw["params"]["CA_ROTOR0_PY"] == pytest.approx(0.225)
 
 
