@@ -221,7 +221,8 @@ def _dominant(poles_s) -> str:
 
 
 def run_linear_cmd(args) -> int:
-    from .linear import analyse_axis, analytic_plant, firmware_params, linearise_plant
+    from .linear import analyse_axis
+    from .linear_plant import analytic_plant, firmware_params, linearise_plant
 
     axes = _list(args.axis, ("roll", "pitch", "yaw", "z"), "axis")
     ctrls = _list(args.controller, tuple(CONTROLLERS), "controller")

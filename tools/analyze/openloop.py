@@ -2,7 +2,7 @@
 
 Each study is a rotor-speed command history fed to `tools.replay.replay` (the plant alone, airborne,
 noise off), so what is shown is exactly what `fcuemu replay` would produce for that CSV. Beside the
-nonlinear response, the hover linearisation (`linear.linearise_plant`) predicts the same output: the
+nonlinear response, the hover linearisation (`linear_plant.linearise_plant`) predicts the same output: the
 open-loop Gr, Gp, Gz of seed 001 (double integrators behind the motor lag; z with the linear drag).
 
 Studies (PX4 motor order; "+ d %" is a step of d % of the hover speed):
@@ -25,7 +25,7 @@ from scipy import signal
 from fcuemu.sim.airframe import Airframe
 
 from ..replay import replay
-from .linear import firmware_params, linearise_plant
+from .linear_plant import firmware_params, linearise_plant
 
 STUDIES = ("collective", "roll", "pitch", "yaw", "seed001")
 OUTPUT = {"collective": "alt", "roll": "roll", "pitch": "pitch", "yaw": "yaw", "seed001": "alt"}

@@ -8,7 +8,9 @@ import pytest
 from fcuemu.sim.airframe import load_airframe
 from fcuemu.sim.dynamics import Model, derivatives
 from fcuemu.tools.analyze.experiments import StepConfig, run_step
-from fcuemu.tools.analyze.linear import (analyse_axis, build_loop, firmware_params, linearise_plant, margins)
+from fcuemu.tools.analyze.linear import analyse_axis, build_loop
+from fcuemu.tools.analyze.linear_plant import firmware_params, linearise_plant
+from fcuemu.tools.analyze.lti import margins
 from fcuemu.tools.analyze.metrics import step_metrics
 
 G0 = 9.80665

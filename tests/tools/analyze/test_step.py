@@ -9,7 +9,7 @@ import pytest
 from fcuemu.fcu.control.chain import ControlChain
 from fcuemu.sim.airframe import load_airframe
 from fcuemu.tools.analyze.experiments import INTEGRAL_PARAMS, StepConfig, controller_params, run_step
-from fcuemu.tools.analyze.linear import firmware_params
+from fcuemu.tools.analyze.linear_plant import firmware_params
 
 TORQUE = 0.02  # N m about body x: a centre-of-gravity offset of ~4 mm on luukkonen
 
