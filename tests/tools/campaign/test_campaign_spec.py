@@ -37,7 +37,7 @@ def test_the_fixture_expands_to_200_runs_with_stable_ids_in_a_fresh_interpreter(
     assert [r.index for r in runs] == list(range(200))
     assert len({r.run_id for r in runs}) == 200
     assert all(r.run_id.startswith(f"{r.index:05d}-") for r in runs)
-    code = ("import json; from tools.campaign import spec; "
+    code = ("import json; from fcuemu.tools.campaign import spec; "
             f"print(json.dumps([(r.run_id, r.varied) for r in spec.load({SEEDS_WIND!r}).expand()]))")
     env = dict(os.environ, PYTHONHASHSEED="12345")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, env=env,
