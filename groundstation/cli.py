@@ -3,9 +3,9 @@
 Every handler takes a Session (the open link and the protocol clients) and the parsed
 arguments, prints its human-readable text through `s.out`, and returns the JSON
 document of its result; failures raise GcsError with an exit code. `gcs shell` runs
-the same handlers on the same parser, one line at a time (see shell.py). The handlers live in
-cmd_*.py, one module per command group; the shared plumbing (Output, Session, GcsError, the
-exit codes) in session.py.
+the same handlers on the same parser, one line at a time (commands/shell.py). The handlers live
+in commands/cmd_*.py, one module per command group; the shared plumbing (Output, Session,
+GcsError, the exit codes) in session.py.
 """
 
 from __future__ import annotations
@@ -16,18 +16,19 @@ import sys
 
 from fcuemu.iolib.wire import GCS_PORT
 
-from . import logs, modes, paramfile, planfile
-from .cmd_flight import cmd_arm, cmd_disarm, cmd_goto, cmd_hold, cmd_land, cmd_mode, cmd_rtl, cmd_takeoff
-from .cmd_logs import cmd_log, cmd_plot
-from .cmd_mission import (_mission_error, cmd_mission_clear, cmd_mission_download, cmd_mission_start,
+from .commands.cmd_flight import cmd_arm, cmd_disarm, cmd_goto, cmd_hold, cmd_land, cmd_mode, cmd_rtl, cmd_takeoff
+from .commands.cmd_logs import cmd_log, cmd_plot
+from .commands.cmd_mission import (_mission_error, cmd_mission_clear, cmd_mission_download, cmd_mission_start,
                           cmd_mission_status, cmd_mission_upload)
-from .cmd_params import (_param_error, cmd_param_diff, cmd_param_get, cmd_param_list, cmd_param_load,
+from .commands.cmd_params import (_param_error, cmd_param_diff, cmd_param_get, cmd_param_list, cmd_param_load,
                          cmd_param_save, cmd_param_set)
-from .cmd_signing import cmd_signing_disable, cmd_signing_key, cmd_signing_setup
-from .cmd_status import cmd_link, cmd_status, cmd_vehicles, cmd_wait, cmd_watch
-from .link import LinkError, VehicleLost
-from .mission import MissionError
-from .params import ParamError
+from .commands.cmd_signing import cmd_signing_disable, cmd_signing_key, cmd_signing_setup
+from .commands.cmd_status import cmd_link, cmd_status, cmd_vehicles, cmd_wait, cmd_watch
+from .files import logs, paramfile, planfile
+from .link.connection import LinkError, VehicleLost
+from .protocols import modes
+from .protocols.mission import MissionError
+from .protocols.params import ParamError
 from .session import (EXIT_FILE, EXIT_INTERRUPTED, EXIT_LINK_LOST, EXIT_NO_VEHICLE, EXIT_OK, EXIT_REFUSED,
                       EXIT_TIMEOUT, EXIT_USAGE, GcsError, Output, Session, _clean, open_session)
 
@@ -53,7 +54,7 @@ class Parser(argparse.ArgumentParser):
 
 # -- the shell: the same parser and handlers, one line at a time -----------------------------------
 def cmd_shell(s: Session, a) -> dict:
-    from .shell import Shell
+    from .commands.shell import Shell
 
     code = Shell(s, build_parser()).run()
     return {"_exit": code, "_no_document": True}

@@ -8,11 +8,15 @@ import math
 import sys
 import time
 
-from . import dashboard, logs, modes, signing
-from .commands import ACCEPTED, CommandClient
-from .link import Link, LinkError, NoVehicle, mavlink
-from .mission import MissionClient
-from .params import ParamClient
+from pymavlink.dialects.v20 import common as mavlink
+
+from .commands import dashboard
+from .files import keyfile, logs
+from .link.connection import Link, LinkError, NoVehicle
+from .protocols import modes
+from .protocols.commands import ACCEPTED, CommandClient
+from .protocols.mission import MissionClient
+from .protocols.params import ParamClient
 
 # Exit codes (documented in groundstation/README.md).
 EXIT_OK = 0
@@ -192,8 +196,8 @@ class Session:
 
 def _session_key(a):
     try:
-        return signing.session_key(getattr(a, "signing_key", None), getattr(a, "no_signing", False))[0]
-    except signing.SigningKeyError as e:
+        return keyfile.session_key(getattr(a, "signing_key", None), getattr(a, "no_signing", False))[0]
+    except keyfile.SigningKeyError as e:
         raise GcsError(EXIT_FILE, str(e)) from None
 
 

@@ -2,7 +2,8 @@
 
 It speaks just enough MAVLink (heartbeat, commands, parameters, missions) for the ground
 station's protocol clients, and can drop chosen frames once, so retries are exercised
-deterministically. The real vehicle is tested in tests/system/.
+deterministically. The real vehicle is tested in tests/system/. Also `keyfile`: a signing key
+file of the test's own ($GCS_SIGNING_KEY_FILE), so no test reads or writes the user's.
 """
 
 from __future__ import annotations
@@ -179,6 +180,14 @@ class FakeVehicle:
 
 
 @pytest.fixture
+def keyfile(tmp_path, monkeypatch):
+    path = tmp_path / "state" / "signing.key"
+    monkeypatch.setenv("GCS_SIGNING_KEY_FILE", str(path))
+    monkeypatch.delenv("GCS_SIGNING_KEY", raising=False)
+    return path
+
+
+@pytest.fixture
 def fake_vehicle():
     made = []
 
@@ -195,7 +204,7 @@ def fake_vehicle():
 @pytest.fixture
 def gcs_link(fake_vehicle):
     """(fake vehicle, groundstation Link connected to it)."""
-    from fcuemu.groundstation.link import Link
+    from fcuemu.groundstation.link.connection import Link
 
     links = []
 

@@ -52,7 +52,7 @@ def test_gcs_readme_documents_every_exit_code_and_command():
     ("udpbcast:255.255.255.255:14550", "mavutil"),
 ])
 def test_gcs_connection_urls(url, kind):
-    from fcuemu.groundstation.transport import parse_url
+    from fcuemu.groundstation.link.transport import parse_url
 
     assert parse_url(url)[0] == kind
     if kind == "serial":
@@ -61,7 +61,7 @@ def test_gcs_connection_urls(url, kind):
 
 
 def test_gcs_bad_url_is_a_clear_error():
-    from fcuemu.groundstation.transport import TransportError, parse_url
+    from fcuemu.groundstation.link.transport import TransportError, parse_url
 
     with pytest.raises(TransportError, match="unsupported connection"):
         parse_url("http://example.com")

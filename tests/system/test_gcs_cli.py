@@ -15,7 +15,7 @@ import subprocess
 import sys
 import time
 
-from fcuemu.groundstation import planfile
+from fcuemu.groundstation.files import planfile
 
 DATA = os.path.join(os.path.dirname(__file__), "..", "groundstation", "data")
 PLAN = os.path.join(DATA, "square.plan")

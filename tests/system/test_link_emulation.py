@@ -47,7 +47,7 @@ def write_mission(path, n):
 
 
 def _same_mission(a, b):
-    from fcuemu.groundstation import planfile
+    from fcuemu.groundstation.files import planfile
 
     ma, mb = planfile.load(str(a)), planfile.load(str(b))
     assert len(ma.items) == len(mb.items)

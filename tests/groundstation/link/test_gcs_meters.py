@@ -1,6 +1,6 @@
 """Packet loss from sequence gaps, rates, RTT, the vehicle's clock rate."""
 
-from fcuemu.groundstation.linkstats import ClockRate, RateMeter, RttMeter, SeqTracker, loss_from_sequence, seq_gap
+from fcuemu.groundstation.link.meters import ClockRate, RateMeter, RttMeter, SeqTracker, loss_from_sequence, seq_gap
 
 
 def test_gcs_seq_gap_basic_and_wraparound():

@@ -2,7 +2,7 @@
 
 import pytest
 
-from fcuemu.groundstation.conditions import ConditionError, all_hold, parse, parse_all
+from fcuemu.groundstation.protocols.conditions import ConditionError, all_hold, parse, parse_all
 
 SNAP = {"mode": "AUTO.LOITER", "armed": True, "disarmed": False, "landed": False, "in_air": True, "alt": 9.7,
         "battery_pct": 81.0, "landed_state": "IN_AIR", "mission_done": False, "gps_fix": 3}

@@ -15,8 +15,10 @@ import struct
 import time
 from dataclasses import dataclass
 
-from . import paramfile
-from .link import Link, mavlink
+from pymavlink.dialects.v20 import common as mavlink
+
+from ..files import paramfile
+from ..link.connection import Link
 
 
 

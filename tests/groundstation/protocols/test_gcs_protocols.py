@@ -6,24 +6,16 @@ import time
 
 import pytest
 
-from fcuemu.groundstation import link as link_mod
-from fcuemu.groundstation.commands import CommandClient
-from fcuemu.groundstation.mission import MissionClient, MissionError
-from fcuemu.groundstation.params import ParamClient, ParamError
-from fcuemu.groundstation.planfile import MissionItem
+from fcuemu.groundstation.files.planfile import MissionItem
+from fcuemu.groundstation.protocols.commands import CommandClient
+from fcuemu.groundstation.protocols.mission import MissionClient, MissionError
+from fcuemu.groundstation.protocols.params import ParamClient, ParamError
 from pymavlink.dialects.v20 import common as m
 
 ITEMS = [MissionItem(22, 3, 0, 0, 0, math.nan, 47.397742, 8.545594, 5),
          MissionItem(16, 3, 0, 2, 0, math.nan, 47.397787, 8.545661, 5),
          MissionItem(178, 2, 1, 4, -1, 0, 0, 0, 0),
          MissionItem(21, 3, 0, 0, 0, math.nan, 47.397742, 8.545594, 0)]
-
-
-def test_gcs_discovery_and_state(gcs_link):
-    v, link = gcs_link()
-    assert link.target == v.sysid
-    snap = link.snapshot()
-    assert snap["mode"] == "AUTO.LOITER" and snap["autopilot"] == "PX4"
 
 
 def test_gcs_command_retransmits_with_confirmation(gcs_link):
@@ -130,11 +122,3 @@ def test_gcs_param_set_is_exact_for_every_int32(gcs_link):
     assert p.value == struct.unpack("<f", struct.pack("<f", 0.1))[0]
     with pytest.raises(ParamError, match="PARAM_ERROR"):
         pc.read("NOPE")
-
-
-def test_gcs_vehicle_lost_is_reported(gcs_link, monkeypatch):
-    v, link = gcs_link()
-    monkeypatch.setattr(link_mod, "VEHICLE_LOST_S", 0.3)
-    v.heartbeats = False
-    with pytest.raises(link_mod.VehicleLost, match="no heartbeat"):
-        link.wait_for(lambda: False, 3.0)

@@ -19,8 +19,9 @@ import shutil
 import sys
 import threading
 
-from . import conditions, dashboard, modes
-from .cli import COMMAND_TREE, EXIT_OK, EXIT_USAGE, Output, UsageError, run_parsed
+from ..protocols import conditions, modes
+from . import dashboard
+from ..cli import COMMAND_TREE, EXIT_OK, EXIT_USAGE, Output, UsageError, run_parsed
 
 SHELL_WORDS = ["help", "quit", "exit"]
 FILE_ARGS = {("mission", "upload"), ("mission", "download"), ("param", "save"), ("param", "load"),

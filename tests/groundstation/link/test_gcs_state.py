@@ -4,7 +4,7 @@ import math
 
 from pymavlink.dialects.v20 import common as m
 
-from fcuemu.groundstation.state import VehicleState, distance_m, offset_latlon
+from fcuemu.groundstation.link.state import VehicleState, distance_m, offset_latlon
 
 MAV = m.MAVLink(None, srcSystem=1, srcComponent=1)
 

@@ -2,7 +2,7 @@
 
 import pytest
 
-from fcuemu.groundstation import modes
+from fcuemu.groundstation.protocols import modes
 
 # The contract's table (shared/reference/mavsdk-contract.md).
 CONTRACT = {

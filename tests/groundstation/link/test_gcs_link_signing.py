@@ -1,62 +1,14 @@
-"""Signing on the ground side: keys, the key file, `gcs signing key`, and a Link against a signing peer."""
+"""Signing on the link: a Link against a signing peer (signs, verifies, rejects replays and strangers, probes)."""
 
-import json
-import os
 import socket
-import stat
 
-import pytest
 from pymavlink.dialects.v20 import common as m
 
-from fcuemu.groundstation import cli, dashboard, signing
-from fcuemu.groundstation.link import Link
+from fcuemu.groundstation.commands import dashboard
+from fcuemu.groundstation.link.connection import Link
 from fcuemu.iolib.signing import timestamp_now
 
 KEY = bytes(range(32))
-
-
-@pytest.fixture
-def keyfile(tmp_path, monkeypatch):
-    path = tmp_path / "state" / "signing.key"
-    monkeypatch.setenv("GCS_SIGNING_KEY_FILE", str(path))
-    monkeypatch.delenv("GCS_SIGNING_KEY", raising=False)
-    return path
-
-
-def test_keys_hex_passphrase_or_file(tmp_path):
-    assert signing.key_from_text(KEY.hex()) == KEY
-    assert signing.key_from_text("secret words") == signing.key_from_passphrase("secret words")
-    f = tmp_path / "k"
-    signing.write_key_file(str(f), KEY)
-    assert signing.key_from_text(f"@{f}") == KEY
-    assert stat.S_IMODE(os.stat(f).st_mode) == 0o600
-    f.write_text("abcd\n")
-    with pytest.raises(signing.SigningKeyError, match="2 bytes"):
-        signing.read_key_file(str(f))
-
-
-def test_which_key_a_session_uses(keyfile, monkeypatch):
-    assert signing.session_key(None, False) == (None, "none")
-    signing.write_key_file(str(keyfile), KEY)
-    assert signing.session_key(None, False) == (KEY, str(keyfile))
-    monkeypatch.setenv("GCS_SIGNING_KEY", "env passphrase")
-    assert signing.session_key(None, False)[1] == "$GCS_SIGNING_KEY"
-    assert signing.session_key(KEY.hex(), False) == (KEY, "--signing-key")
-    assert signing.session_key(KEY.hex(), True) == (None, "off (--no-signing)")
-
-
-def test_gcs_signing_key_sets_shows_and_clears_without_a_vehicle(keyfile, capsys):
-    assert cli.main(["--json", "signing", "key"]) == 0
-    assert json.loads(capsys.readouterr().out)["fingerprint"] is None
-    assert cli.main(["signing", "key", KEY.hex()]) == 0
-    assert keyfile.read_text().strip() == KEY.hex() and signing.fingerprint(KEY) in capsys.readouterr().out
-    assert cli.main(["--json", "signing", "key", "--show"]) == 0
-    doc = json.loads(capsys.readouterr().out)
-    assert doc["key"] == KEY.hex() and doc["fingerprint"] == signing.fingerprint(KEY)
-    assert cli.main(["signing", "key", "--generate"]) == 0
-    assert keyfile.read_text().strip() != KEY.hex()
-    assert cli.main(["signing", "key", "--clear"]) == 0
-    assert not keyfile.exists()
 
 
 class SigningPeer:

@@ -12,7 +12,7 @@ import collections
 import math
 from dataclasses import dataclass, field
 
-from . import modes
+from ..protocols import modes
 
 MAV_AUTOPILOT_NAMES = {0: "GENERIC", 3: "ARDUPILOTMEGA", 8: "INVALID", 12: "PX4"}
 MAV_TYPE_NAMES = {0: "GENERIC", 1: "FIXED_WING", 2: "QUADROTOR", 3: "COAXIAL", 4: "HELICOPTER", 6: "GCS",

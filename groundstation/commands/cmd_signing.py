@@ -5,26 +5,27 @@ from __future__ import annotations
 import os
 import time
 
-from . import signing
+from pymavlink.dialects.v20 import common as mavlink
+
 from fcuemu.iolib.signing import timestamp_now
 
-from .link import mavlink
-from .session import EXIT_FILE, EXIT_REFUSED, EXIT_USAGE, GcsError, Output, Session
+from ..files import keyfile
+from ..session import EXIT_FILE, EXIT_REFUSED, EXIT_USAGE, GcsError, Output, Session
 
 
 def _new_key(a) -> bytes:
     if getattr(a, "passphrase", None):
-        return signing.key_from_passphrase(a.passphrase)
+        return keyfile.key_from_passphrase(a.passphrase)
     if getattr(a, "key", None):
         try:
-            return signing.key_from_text(a.key)
-        except signing.SigningKeyError as e:
+            return keyfile.key_from_text(a.key)
+        except keyfile.SigningKeyError as e:
             raise GcsError(EXIT_FILE, str(e)) from None
-    return os.urandom(signing.KEY_LEN)
+    return os.urandom(keyfile.KEY_LEN)
 
 
 def _key_path(a) -> str:
-    return getattr(a, "key_file", None) or signing.default_key_file()
+    return getattr(a, "key_file", None) or keyfile.default_key_file()
 
 
 def cmd_signing_setup(s: Session, a) -> dict:
@@ -60,10 +61,10 @@ def cmd_signing_setup(s: Session, a) -> dict:
     if not a.no_save:
         path = _key_path(a)
         try:
-            signing.write_key_file(path, key)
+            keyfile.write_key_file(path, key)
         except OSError as e:
             raise GcsError(EXIT_FILE, f"signing is on, but the key could not be saved to {path}: {e}") from None
-    fp = signing.fingerprint(key)
+    fp = keyfile.fingerprint(key)
     s.out.line(f"signing on: key {fp}" + (f", saved to {path}" if path else " (not saved: --no-save)")
                + f" ({time.monotonic() - t0:.2f} s)")
     if a.show:
@@ -125,26 +126,26 @@ def cmd_signing_key(s: Session | None, a) -> dict:
     if a.key or a.passphrase or a.generate:
         key = _new_key(a)
         try:
-            signing.write_key_file(path, key)
+            keyfile.write_key_file(path, key)
         except OSError as e:
             raise GcsError(EXIT_FILE, f"cannot write {path}: {e}") from None
         if s is not None:
             s.link.set_signing(key)
-        out.line(f"key {signing.fingerprint(key)} saved to {path}")
+        out.line(f"key {keyfile.fingerprint(key)} saved to {path}")
         if a.show:
             out.line(key.hex())
-        return {"key_file": path, "fingerprint": signing.fingerprint(key), **({"key": key.hex()} if a.show else {})}
+        return {"key_file": path, "fingerprint": keyfile.fingerprint(key), **({"key": key.hex()} if a.show else {})}
     try:
-        key, source = signing.session_key(getattr(a, "signing_key", None), getattr(a, "no_signing", False))
-    except signing.SigningKeyError as e:
+        key, source = keyfile.session_key(getattr(a, "signing_key", None), getattr(a, "no_signing", False))
+    except keyfile.SigningKeyError as e:
         raise GcsError(EXIT_FILE, str(e)) from None
     if key is None:
         out.line(f"no signing key ({source}); key file: {path}")
     else:
-        out.line(f"key {signing.fingerprint(key)} from {source}")
+        out.line(f"key {keyfile.fingerprint(key)} from {source}")
         if a.show:
             out.line(key.hex())
-    doc = {"key_file": path, "source": source, "fingerprint": signing.fingerprint(key)}
+    doc = {"key_file": path, "source": source, "fingerprint": keyfile.fingerprint(key)}
     if a.show and key is not None:
         doc["key"] = key.hex()
     return doc

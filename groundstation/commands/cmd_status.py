@@ -4,10 +4,14 @@ from __future__ import annotations
 
 import time
 
-from . import conditions, dashboard, logs
-from .link import Link, LinkError, mavlink
-from .session import (EXIT_NO_VEHICLE, EXIT_TIMEOUT, EXIT_USAGE, GcsError, Output, Session, _brief, _clean,
+from pymavlink.dialects.v20 import common as mavlink
+
+from ..files import logs
+from ..link.connection import Link, LinkError
+from ..protocols import conditions
+from ..session import (EXIT_NO_VEHICLE, EXIT_TIMEOUT, EXIT_USAGE, GcsError, Output, Session, _brief, _clean,
                       _isatty, _session_key)
+from . import dashboard
 
 
 def cmd_status(s: Session, a) -> dict:

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import time
 
-from . import logs
-from .session import EXIT_FILE, GcsError, Output, Session
+from ..files import logs
+from ..session import EXIT_FILE, GcsError, Output, Session
 
 
 def cmd_log(s: Session | None, a) -> dict:

@@ -4,7 +4,7 @@ import struct
 
 import pytest
 
-from fcuemu.groundstation import paramfile as pf
+from fcuemu.groundstation.files import paramfile as pf
 
 
 @pytest.mark.parametrize("value", [0, 1, -1, 2, 21196, 2**31 - 1, -(2**31), 0x7F800001, -8388607])

@@ -13,8 +13,10 @@ from __future__ import annotations
 
 import time
 
-from .link import Link, mavlink
-from .planfile import MissionItem
+from pymavlink.dialects.v20 import common as mavlink
+
+from ..files.planfile import MissionItem
+from ..link.connection import Link
 
 MISSION_RESULT_NAMES = {k: v.name.replace("MAV_MISSION_", "") for k, v in mavlink.enums["MAV_MISSION_RESULT"].items()
                         if not v.name.endswith("ENUM_END")}

@@ -12,7 +12,9 @@ import math
 import time
 from dataclasses import dataclass, field
 
-from .link import Link, mavlink
+from pymavlink.dialects.v20 import common as mavlink
+
+from ..link.connection import Link
 
 NAN = math.nan
 RESULT_NAMES = {k: v.name.replace("MAV_RESULT_", "") for k, v in mavlink.enums["MAV_RESULT"].items()

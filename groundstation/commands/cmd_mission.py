@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import time
 
-from . import planfile
-from .link import mavlink
-from .mission import MissionError
-from .session import (EXIT_FILE, EXIT_REFUSED, EXIT_TIMEOUT, NAN, GcsError, Session, _await, _clean, _expect_ok,
+from pymavlink.dialects.v20 import common as mavlink
+
+from ..files import planfile
+from ..protocols.mission import MissionError
+from ..session import (EXIT_FILE, EXIT_REFUSED, EXIT_TIMEOUT, NAN, GcsError, Session, _await, _clean, _expect_ok,
                       _set_mode)
 
 

@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import math
 
-from . import modes
-from .link import mavlink
-from .params import ParamError
-from .session import EXIT_USAGE, NAN, GcsError, Session, _await, _expect_ok, _set_mode
+from pymavlink.dialects.v20 import common as mavlink
+
+from ..protocols import modes
+from ..protocols.params import ParamError
+from ..session import EXIT_USAGE, NAN, GcsError, Session, _await, _expect_ok, _set_mode
 
 
 def cmd_arm(s: Session, a) -> dict:
@@ -129,7 +130,7 @@ def cmd_goto(s: Session, a) -> dict:
         def arrived(sn):
             if "lat" not in sn:
                 return False
-            from .state import distance_m
+            from ..link.state import distance_m
 
             dz = (sn["alt_amsl"] if frame == mavlink.MAV_FRAME_GLOBAL_INT else sn["alt"]) - alt
             return distance_m(sn["lat"], sn["lon"], lat, lon) <= a.radius and abs(dz) <= max(0.5, a.radius / 2)
@@ -144,6 +145,6 @@ def cmd_goto(s: Session, a) -> dict:
 
 
 def _offset(lat, lon, n, e):
-    from .state import offset_latlon
+    from ..link.state import offset_latlon
 
     return offset_latlon(lat, lon, n, e)

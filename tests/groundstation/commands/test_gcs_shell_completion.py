@@ -1,6 +1,6 @@
 """Tab completion in `gcs shell` (the pure part: candidates for the word being typed)."""
 
-from fcuemu.groundstation.shell import completions
+from fcuemu.groundstation.commands.shell import completions
 
 
 def test_gcs_complete_commands_and_subcommands():

@@ -34,7 +34,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from fcuemu.iolib.signing import check_signature_keeping_streams, fingerprint, timestamp_now
 from fcuemu.iolib.tlog import TlogWriter
 
-from .linkstats import ClockRate, RateMeter, RttMeter, SeqTracker
+from .meters import ClockRate, RateMeter, RttMeter, SeqTracker
 from .state import VehicleState
 from .transport import TransportError, open_transport
 

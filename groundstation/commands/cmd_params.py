@@ -6,9 +6,9 @@ import time
 
 from fcuemu.iolib.files import atomic_write
 
-from . import paramfile
-from .params import ParamError
-from .session import EXIT_FILE, EXIT_REFUSED, EXIT_TIMEOUT, EXIT_USAGE, GcsError, Session, _clean
+from ..files import paramfile
+from ..protocols.params import ParamError
+from ..session import EXIT_FILE, EXIT_REFUSED, EXIT_TIMEOUT, EXIT_USAGE, GcsError, Session, _clean
 
 
 def _param_error(e: ParamError) -> GcsError:

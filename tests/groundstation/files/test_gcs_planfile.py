@@ -6,10 +6,10 @@ import os
 
 import pytest
 
-from fcuemu.groundstation import planfile
-from fcuemu.groundstation.planfile import Mission, MissionItem, PlanError
+from fcuemu.groundstation.files import planfile
+from fcuemu.groundstation.files.planfile import Mission, MissionItem, PlanError
 
-DATA = os.path.join(os.path.dirname(__file__), "data")
+DATA = os.path.join(os.path.dirname(os.path.dirname(__file__)), "data")
 PLAN = os.path.join(DATA, "square.plan")
 WPL = os.path.join(DATA, "triangle.waypoints")
 
