@@ -25,7 +25,7 @@ from .commands.cmd_params import (_param_error, cmd_param_diff, cmd_param_get, c
 from .commands.cmd_signing import cmd_signing_disable, cmd_signing_key, cmd_signing_setup
 from .commands.cmd_status import cmd_link, cmd_status, cmd_vehicles, cmd_wait, cmd_watch
 from .files import logs, paramfile, planfile
-from .link.connection import LinkError, VehicleLost
+from .link.errors import LinkError, VehicleLost
 from .protocols import modes
 from .protocols.mission import MissionError
 from .protocols.params import ParamError

@@ -12,7 +12,8 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from .commands import dashboard
 from .files import keyfile, logs
-from .link.connection import Link, LinkError, NoVehicle
+from .link.connection import Link
+from .link.errors import LinkError, NoVehicle
 from .protocols import modes
 from .protocols.commands import ACCEPTED, CommandClient
 from .protocols.mission import MissionClient

@@ -7,7 +7,8 @@ import time
 from pymavlink.dialects.v20 import common as mavlink
 
 from ..files import logs
-from ..link.connection import Link, LinkError
+from ..link.connection import Link
+from ..link.errors import LinkError
 from ..protocols import conditions
 from ..session import (EXIT_NO_VEHICLE, EXIT_TIMEOUT, EXIT_USAGE, GcsError, Output, Session, _brief, _clean,
                       _isatty, _session_key)
@@ -78,8 +79,7 @@ def cmd_link(s: Session, a) -> dict:
         bytes0 = link.rx_bytes
         counts0 = dict(link.rates.totals)
     link.timesync_period_s = 0.25
-    link._next_ts = 0.0
-    link.wake()
+    link.timesync_now()
     t0 = time.monotonic()
     try:
         link.wait_for(lambda: False, a.duration)

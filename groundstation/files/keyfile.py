@@ -1,7 +1,7 @@
 """MAVLink 2 signing keys on the ground side: parsing, the key file, which key a session uses.
 
 Signing authenticates frames and stops replays; it does not encrypt (anyone on the link can
-read everything). pymavlink signs and checks (`link/`); this module only finds the key:
+read everything). pymavlink signs and checks (`link/signing.py`); this module only finds the key:
 `--signing-key KEY` (64 hex digits, a passphrase whose SHA-256 is the key, as MAVProxy's
 `signing setup`, or @FILE), else `$GCS_SIGNING_KEY`, else the key file written by
 `gcs signing setup` / `gcs signing key` (`$GCS_SIGNING_KEY_FILE`, default

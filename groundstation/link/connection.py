@@ -1,20 +1,16 @@
-"""The connection: one MAVLink 2 link, a receiver thread, vehicle discovery, the session tlog.
+"""The connection: one MAVLink 2 link to the vehicles, the `Link` the protocol clients and commands use.
 
-The receiver thread blocks in select() on the link's file descriptor (and a wake-up
-pipe) until a frame arrives or the next timer is due: heartbeats (1 Hz of the
-vehicle's clock, so a sped-up simulated vehicle still hears its GCS in time) and
-TIMESYNC probes (1 Hz wall) for the round-trip time. Nothing polls.
+`Link` owns the transport and the pymavlink codec and folds every frame received into the
+per-vehicle `VehicleState` (state.py) under one condition variable, `cond`, offering it to the
+subscriptions. Its parts, one module each:
 
-MAVLink 2 signing (`signing_key`): pymavlink signs what we send and checks what arrives;
-frames with a bad signature (wrong key, or a replayed timestamp) are dropped and counted,
-unsigned ones are let in and counted (a radio's RADIO_STATUS is never signed). The
-latest RADIO_STATUS heard (a telemetry radio's, from any system) is kept for `gcs link`.
-
-Everything received updates the per-vehicle `VehicleState` under one condition
-variable (`wait_for` waits on it) and is offered to subscriptions (`subscribe`),
-which the protocol clients use to read answers. Every frame in or out is written to
-the session's .tlog (pymavlink's format: 8-byte big-endian unix time in microseconds,
-then the frame), readable by mavlogdump.
+- receiver.py: the thread blocked in select() until a frame arrives or a timer is due;
+- keepalive.py: what it sends on its own (heartbeats, the discovery request, TIMESYNC);
+- signing.py: MAVLink 2 signing (pymavlink signs and checks) and the probe for a new key;
+- waiting.py: subscriptions, `wait_for`, `ask`, `collect_texts`, `check_alive`;
+- discovery.py: which systems are vehicles, which one is the target;
+- stats.py: what the link counts (loss, rates, round trip, the vehicle's clock, RADIO_STATUS);
+- tlog.py: the session's .tlog of every frame in and out.
 """
 
 from __future__ import annotations
@@ -23,73 +19,24 @@ import os
 
 os.environ["MAVLINK20"] = "1"  # MAVLink 2, also for any pymavlink.mavutil imported later
 
-import queue
-import select
 import threading
 import time
-import types
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from fcuemu.iolib.signing import check_signature_keeping_streams, fingerprint, timestamp_now
-from fcuemu.iolib.tlog import TlogWriter
-
-from .meters import ClockRate, RateMeter, RttMeter, SeqTracker
+from . import discovery, waiting
+from .errors import LinkError
+from .keepalive import KeepAlive
+from .receiver import Receiver
+from .signing import LinkSigning
 from .state import VehicleState
-from .transport import TransportError, open_transport
+from .stats import LinkStats
+from .tlog import SessionTlog
+from .transport import open_transport
+from .waiting import Subscription, Subscriptions
 
 GCS_SYSID = 255
 GCS_COMPID = 190  # MAV_COMP_ID_MISSIONPLANNER, what QGroundControl uses
-VEHICLE_LOST_S = 5.0  # no heartbeat for this long: the vehicle is gone
-DISCOVERY_EXTRA_S = 0.3  # after the first vehicle, listen this long for others
-TIMESYNC_PERIOD_S = 1.0
-HEARTBEAT_MIN_PERIOD_S = 0.1
-
-
-LinkError = TransportError  # the link could not be opened, or broke
-
-
-class NoVehicle(RuntimeError):
-    """No (unique) vehicle on the link."""
-
-    def __init__(self, message: str, vehicles=()):
-        super().__init__(message)
-        self.vehicles = list(vehicles)
-
-
-class VehicleLost(RuntimeError):
-    pass
-
-
-class Subscription:
-    """Messages of some types (from one system, if given), queued for a protocol client."""
-
-    def __init__(self, link: "Link", types, sysid: int | None):
-        self.link = link
-        self.types = frozenset(types) if types else None
-        self.sysid = sysid
-        self.q: "queue.Queue" = queue.Queue()
-
-    def matches(self, msg) -> bool:
-        return (self.types is None or msg.get_type() in self.types) and \
-            (self.sysid is None or msg.get_srcSystem() == self.sysid)
-
-    def get(self, timeout: float):
-        """The next message, or None after `timeout` seconds."""
-        try:
-            return self.q.get(timeout=max(0.0, timeout))
-        except queue.Empty:
-            return None
-
-    def close(self) -> None:
-        self.link._unsubscribe(self)
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-        return False
 
 
 class Link:
@@ -101,99 +48,33 @@ class Link:
         self.mav.robust_parsing = True
         self.source_system = source_system
         self.source_component = source_component
-        self.tlog = TlogWriter(tlog_path) if tlog_path else None
-        if self.tlog is not None:
-            self.mav.set_send_callback(self._on_sent)
+        self.tlog = SessionTlog(tlog_path, self.mav) if tlog_path else None
         self.cond = threading.Condition()
         self.vehicles: dict[int, VehicleState] = {}
         self.traffic: dict[int, float] = {}  # sysid -> last time any compid-1 frame arrived
         self.target: int | None = None
-        self.seq: dict[tuple, SeqTracker] = {}
-        self.rates = RateMeter(5.0)
-        self.rtt = RttMeter()
-        self.clock = ClockRate()
-        self.rx_bytes = 0
-        self.rx_frames = 0
-        self.rx_bad = 0
-        self.tx_frames = 0
-        self.radio = None  # the latest RADIO_STATUS heard: (monotonic time, (sysid, compid), message)
-        self.signed_from_vehicle = 0  # frames from the target with a good signature
-        self.unsigned_from_vehicle = 0
-        self.signing_key: bytes | None = None
-        self._badsig_seen = 0
-        self._probe = None  # a pymavlink codec holding a candidate key (gcs signing setup)
-        self.probe_ok = False
-        self.started = time.monotonic()
+        self.stats = LinkStats()
         self.text_listeners: list = []  # callables(sysid, StatusText), called in the receiver thread
         self.error: str | None = None
-        self.heartbeats_enabled = True
-        self.timesync_period_s = TIMESYNC_PERIOD_S
-        self._subs: list[Subscription] = []
         self._send_lock = threading.Lock()
-        self._stop = False
-        self._wake_r, self._wake_w = os.pipe()
-        os.set_blocking(self._wake_r, False)
-        self._next_hb = 0.0
-        self._next_ts = time.monotonic() + 0.05
+        self.signing = LinkSigning(self.mav, self._send_lock, self.cond, source_system)
+        self.subscriptions = Subscriptions(self.cond)
+        self.keepalive = KeepAlive(self)
+        self.receiver = Receiver(self.transport, on_data=self._received, due=self.keepalive.due,
+                                 on_due=self.keepalive.run_due, on_error=self._fail)
         if signing_key:
             self.set_signing(signing_key)
-        self._thread = threading.Thread(target=self._run, name="gcs-link", daemon=True)
-        self._thread.start()
+        self.receiver.start()
 
-    # -- signing --------------------------------------------------------------------------
-    def set_signing(self, key: bytes | None, link_id: int = 0) -> None:
-        """Sign with `key` from now on (None: stop signing), as pymavlink's mavfile.setup_signing does."""
+    # -- sending -------------------------------------------------------------------------
+    def send(self, msg) -> None:
         with self._send_lock:
-            s = self.mav.signing
-            if key is None:
-                s.secret_key = None
-                s.sign_outgoing = False
-                s.allow_unsigned_callback = None
-                self.signing_key = None
-                return
-            s.secret_key = bytes(key)
-            s.sign_outgoing = True
-            s.link_id = link_id
-            s.timestamp = max(s.timestamp, timestamp_now())
-            s.allow_unsigned_callback = self._allow_unsigned
-            self._badsig_seen = s.badsig_count
-            if "check_signature" not in vars(self.mav):
-                self.mav.check_signature = types.MethodType(check_signature_keeping_streams, self.mav)
-            self.signing_key = bytes(key)
-
-    def _allow_unsigned(self, mav, msg_id: int) -> bool:
-        s = mav.signing
-        if s.badsig_count != self._badsig_seen:  # a signature that failed: wrong key or a replay
-            self._badsig_seen = s.badsig_count
-            return False
-        return True  # unsigned: let in (and counted by pymavlink)
-
-    def start_probe(self, key: bytes | None) -> None:
-        """Watch for frames signed with `key` (without using it yet): `probe_ok` turns True at the first one."""
-        with self.cond:
-            self.probe_ok = False
-            if key is None:
-                self._probe = None
-                return
-            p = mavlink.MAVLink(None)
-            p.signing.secret_key = bytes(key)
-            p.signing.allow_unsigned_callback = None  # anything not signed with `key` fails to decode
-            self._probe = p
-
-    def _probe_frame(self, buf) -> None:
-        try:
-            msg = self._probe.decode(bytearray(buf))
-        except mavlink.MAVError:
-            return
-        if getattr(msg, "_signed", False) and msg.get_srcSystem() != self.source_system:
-            self.probe_ok = True
-            self._probe = None
-
-    def signing_snapshot(self) -> dict:
-        s = self.mav.signing
-        return {"enabled": self.signing_key is not None, "fingerprint": fingerprint(self.signing_key),
-                "signed_ok": s.goodsig_count, "rejected": s.reject_count, "unsigned": s.unsigned_count,
-                "signed_from_vehicle": self.signed_from_vehicle, "unsigned_from_vehicle": self.unsigned_from_vehicle}
+            try:
+                self.mav.send(msg)
+            except (OSError, ValueError) as e:
+                self.error = f"send failed: {e}"
+                raise LinkError(self.error) from None
+            self.stats.tx_frames += 1
 
     def send_packed(self, msg) -> bytes:
         """Send `msg` and return its bytes as sent (signed or not), e.g. to send the very same frame again."""
@@ -201,7 +82,7 @@ class Link:
             buf = msg.pack(self.mav)
             self.mav.seq = (self.mav.seq + 1) % 256
             self._write(buf)
-            self.tx_frames += 1
+            self.stats.tx_frames += 1
         return buf
 
     def send_bytes(self, buf: bytes) -> None:
@@ -215,24 +96,43 @@ class Link:
             self.error = f"send failed: {e}"
             raise LinkError(self.error) from None
         if self.tlog is not None:
-            self.tlog.write(buf)
+            self.tlog.sent(buf)
+
+    # -- signing (signing.py) ------------------------------------------------------------
+    def set_signing(self, key: bytes | None, link_id: int = 0) -> None:
+        """Sign with `key` from now on (None: stop signing)."""
+        self.signing.set_key(key, link_id)
+
+    def start_probe(self, key: bytes | None) -> None:
+        """Watch for frames signed with `key` (without using it yet): `probe_ok` turns True at the first one."""
+        self.signing.start_probe(key)
+
+    @property
+    def signing_key(self) -> bytes | None:
+        return self.signing.key
+
+    @property
+    def probe_ok(self) -> bool:
+        return self.signing.probe_ok
+
+    @property
+    def signed_from_vehicle(self) -> int:
+        return self.signing.signed_from_vehicle
+
+    @property
+    def unsigned_from_vehicle(self) -> int:
+        return self.signing.unsigned_from_vehicle
 
     # -- lifecycle -----------------------------------------------------------------------
     def close(self) -> None:
-        if self._stop:
+        if self.receiver.stopping:
             return
-        self._stop = True
-        try:
-            os.write(self._wake_w, b"x")
-        except OSError:
-            pass
-        self._thread.join(timeout=2.0)
+        self.receiver.stop()
         try:
             self.transport.close()
         except OSError:
             pass
-        os.close(self._wake_r)
-        os.close(self._wake_w)
+        self.receiver.close()
         if self.tlog is not None:
             self.tlog.close()
 
@@ -243,105 +143,37 @@ class Link:
         self.close()
         return False
 
-    # -- sending -------------------------------------------------------------------------
-    def send(self, msg) -> None:
-        with self._send_lock:
-            try:
-                self.mav.send(msg)
-            except (OSError, ValueError) as e:
-                self.error = f"send failed: {e}"
-                raise LinkError(self.error) from None
-            self.tx_frames += 1
-
-    def _on_sent(self, msg, *args, **kwargs) -> None:
-        self.tlog.write(msg.get_msgbuf())
-
-    def send_heartbeat(self) -> None:
-        self.send(mavlink.MAVLink_heartbeat_message(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0,
-                                                    mavlink.MAV_STATE_ACTIVE, 3))
-
-    def send_timesync(self) -> None:
-        ts1 = time.monotonic_ns()
-        self.rtt.sent(ts1, time.monotonic())
-        self.send(mavlink.MAVLink_timesync_message(0, ts1))
-
-    def heartbeat_period(self) -> float:
-        r = self.clock.rate
-        if r is None or r <= 1.0:
-            return 1.0
-        return max(HEARTBEAT_MIN_PERIOD_S, 1.0 / r)
-
     def wake(self) -> None:
         """Make the receiver thread re-plan its timers now (e.g. after a period changed)."""
-        try:
-            os.write(self._wake_w, b"x")
-        except OSError:
-            pass
+        self.receiver.wake()
 
-    # -- receiving -----------------------------------------------------------------------
-    def _run(self) -> None:
-        while not self._stop:
-            now = time.monotonic()
-            due = min(self._next_hb if self.heartbeats_enabled else now + 3600, self._next_ts)
-            try:
-                fd = self.transport.fileno()
-                ready, _, _ = select.select([self._wake_r, fd], [], [], max(0.0, due - now))
-            except (OSError, ValueError) as e:
-                if self._stop:
-                    return
-                self._fail(f"link error: {e}")
-                return
-            if self._stop:
-                return
-            if self._wake_r in ready:
-                try:
-                    os.read(self._wake_r, 4096)
-                except OSError:
-                    pass
-            if fd in ready:
-                try:
-                    self._read()
-                except Exception as e:  # a broken socket / unplugged serial adapter
-                    if self._stop:
-                        return
-                    self._fail(f"link error: {e}")
-                    return
-            now = time.monotonic()
-            try:
-                if self.heartbeats_enabled and now >= self._next_hb:
-                    self._next_hb = now + self.heartbeat_period()
-                    self.send_heartbeat()
-                    if not self.vehicles:
-                        # Ask whoever listens for a HEARTBEAT now (MAV_CMD_REQUEST_MESSAGE, broadcast), so
-                        # discovery takes a round trip instead of up to a heartbeat period.
-                        self._next_hb = now + min(0.25, self.heartbeat_period())
-                        self.send(mavlink.MAVLink_command_long_message(
-                            0, 0, mavlink.MAV_CMD_REQUEST_MESSAGE, 0, float(mavlink.MAVLINK_MSG_ID_HEARTBEAT),
-                            0, 0, 0, 0, 0, 0))
-                if now >= self._next_ts:
-                    self._next_ts = now + self.timesync_period_s
-                    if self.target is not None:
-                        self.send_timesync()
-            except LinkError:
-                pass
+    def timesync_now(self) -> None:
+        """Send a TIMESYNC at once (a fresh round-trip time)."""
+        self.keepalive.timesync_now()
+
+    @property
+    def timesync_period_s(self) -> float:
+        return self.keepalive.timesync_period_s
+
+    @timesync_period_s.setter
+    def timesync_period_s(self, period_s: float) -> None:
+        self.keepalive.timesync_period_s = period_s
+
+    # -- receiving (in the receiver thread) ----------------------------------------------
+    def _received(self, data: bytes) -> None:
+        self.stats.rx_bytes += len(data)
+        try:
+            msgs = self.mav.parse_buffer(data) or []
+        except mavlink.MAVError:
+            self.stats.rx_bad += 1
+            msgs = []
+        if msgs:
+            self._dispatch(msgs)
 
     def _fail(self, text: str) -> None:
         with self.cond:
             self.error = text
             self.cond.notify_all()
-
-    def _read(self) -> None:
-        data = self.transport.recv()
-        if not data:
-            return
-        self.rx_bytes += len(data)
-        try:
-            msgs = self.mav.parse_buffer(data) or []
-        except mavlink.MAVError:
-            self.rx_bad += 1
-            msgs = []
-        if msgs:
-            self._dispatch(msgs)
 
     def _dispatch(self, msgs) -> None:
         now = time.monotonic()
@@ -352,50 +184,32 @@ class Link:
                 t = m.get_type()
                 if t == "BAD_DATA":
                     if m.reason == "Invalid signature":  # refused by signing (counted by pymavlink)
-                        if self._probe is not None:
-                            self._probe_frame(m.data)
+                        self.signing.probe(m.data)
                     else:
-                        self.rx_bad += 1
+                        self.stats.rx_bad += 1
                     continue
-                if self._probe is not None:
-                    self._probe_frame(m.get_msgbuf())
-                self.rx_frames += 1
+                self.signing.probe(m.get_msgbuf())
+                self.stats.rx_frames += 1
                 if self.tlog is not None:
-                    self.tlog.write(m.get_msgbuf(), int(wall * 1e6))
+                    self.tlog.received(m.get_msgbuf(), int(wall * 1e6))
                 src = (m.get_srcSystem(), m.get_srcComponent())
                 if src[0] == self.source_system and src[1] == self.source_component:
                     continue  # our own frames echoed back (a broadcast or a router)
-                if t == "RADIO_STATUS":
-                    self.radio = (now, src, m)
-                tr = self.seq.get(src)
-                if tr is None:
-                    tr = self.seq[src] = SeqTracker()
-                tr.feed(m.get_seq())
-                if src[0] == self.target or self.target is None:
-                    self.rates.feed(t, now)
-                if t == "HEARTBEAT" and self._is_vehicle_heartbeat(m) and src[0] not in self.vehicles:
+                self.stats.heard(m, t, src, now, rated=src[0] == self.target or self.target is None)
+                if t == "HEARTBEAT" and discovery.is_vehicle_heartbeat(m) and src[0] not in self.vehicles:
                     self.vehicles[src[0]] = VehicleState(src[0], src[1])
                 if src[1] == 1 or src[0] in self.vehicles:
                     self.traffic[src[0]] = now
                 v = self.vehicles.get(src[0])
-                if src[0] == self.target and self.signing_key is not None and v is not None and src[1] == v.compid:
-                    if getattr(m, "_signed", False):
-                        self.signed_from_vehicle += 1
-                    else:
-                        self.unsigned_from_vehicle += 1
                 if v is not None and src[1] == v.compid:
+                    if src[0] == self.target:
+                        self.signing.count_from_vehicle(m)
                     st = v.update(m, now)
                     if st is not None:
                         texts.append((src[0], st))
                     if src[0] == self.target:
-                        tb = getattr(m, "time_boot_ms", None)
-                        if tb is not None and t in ("ATTITUDE", "SYSTEM_TIME", "GLOBAL_POSITION_INT"):
-                            self.clock.feed(now, tb * 1e-3)
-                if t == "TIMESYNC" and m.tc1 != 0:
-                    self.rtt.answer(m.ts1, now)
-                for s in self._subs:
-                    if s.matches(m):
-                        s.q.put(m)
+                        self.stats.vehicle_time(m, t, now)
+                self.subscriptions.offer(m)
             self.cond.notify_all()
         for sysid, st in texts:
             for cb in list(self.text_listeners):
@@ -404,143 +218,39 @@ class Link:
                 except Exception:
                     pass
 
-    @staticmethod
-    def _is_vehicle_heartbeat(m) -> bool:
-        if m.type in (mavlink.MAV_TYPE_GCS, mavlink.MAV_TYPE_GIMBAL, mavlink.MAV_TYPE_ADSB,
-                      mavlink.MAV_TYPE_ONBOARD_CONTROLLER, mavlink.MAV_TYPE_CAMERA):
-            return False
-        return m.autopilot != mavlink.MAV_AUTOPILOT_INVALID
-
-    # -- subscriptions and waiting -------------------------------------------------------------
+    # -- subscriptions and waiting (waiting.py) ------------------------------------------
     def subscribe(self, types=None, sysid: int | None = None) -> Subscription:
-        s = Subscription(self, types, sysid)
-        with self.cond:
-            self._subs.append(s)
-        return s
-
-    def _unsubscribe(self, s: Subscription) -> None:
-        with self.cond:
-            if s in self._subs:
-                self._subs.remove(s)
+        return self.subscriptions.add(types, sysid)
 
     def wait_for(self, predicate, timeout: float, check_alive: bool = True, min_interval_s: float = 0.0):
-        """Block until predicate() is truthy (evaluated under the lock) or `timeout` passes.
-        Returns the predicate's value (falsy on timeout). Raises VehicleLost / LinkError.
-        `min_interval_s` spaces evaluations of a costly predicate (telemetry may come at 100s of Hz)."""
-        deadline = time.monotonic() + timeout
-        with self.cond:
-            while True:
-                v = predicate()
-                if v:
-                    return v
-                if self.error:
-                    raise LinkError(self.error)
-                if check_alive:
-                    self.check_alive()
-                remaining = deadline - time.monotonic()
-                if remaining <= 0:
-                    return v
-                if min_interval_s > 0:
-                    # sleep without the lock, so the receiver keeps going, then wait for news
-                    self.cond.release()
-                    try:
-                        time.sleep(min(min_interval_s, remaining))
-                    finally:
-                        self.cond.acquire()
-                    remaining = deadline - time.monotonic()
-                    if remaining <= 0:
-                        continue
-                self.cond.wait(min(remaining, 0.5))
+        """Block until predicate() is truthy (evaluated under the lock) or `timeout` passes; see waiting.wait_for."""
+        return waiting.wait_for(self, predicate, timeout, check_alive, min_interval_s)
 
-    def ask(self, sub: "Subscription", send, accept, tries: int, per_try_s: float, on_silence=None):
-        """Request and answer with retries, as every MAVLink micro-protocol does it: `send()`, then
-        hand each message `sub` delivers to `accept`, whose first non-None result is the answer; after
-        `per_try_s` without one, send again, `tries` times in all. `on_silence()`, called after each
-        unanswered try, may return True to stop early. None when nothing answered; a lost link
-        raises (check_alive); `accept` raises for a refusal."""
-        for _ in range(tries):
-            send()
-            deadline = time.monotonic() + per_try_s
-            while True:
-                m = sub.get(deadline - time.monotonic())
-                if m is None:
-                    self.check_alive()
-                    break
-                result = accept(m)
-                if result is not None:
-                    return result
-            if on_silence is not None and on_silence():
-                break
-        return None
+    def ask(self, sub: Subscription, send, accept, tries: int, per_try_s: float, on_silence=None):
+        """Request and answer with retries; see waiting.ask."""
+        return waiting.ask(self, sub, send, accept, tries, per_try_s, on_silence)
 
     def collect_texts(self, sysid: int | None = None):
-        """(list, stop): the STATUSTEXTs (StatusText) vehicle `sysid` (default: the target) sends
-        from now until `stop()` is called, in order; PX4 explains a refusal that way."""
-        sysid = self.target if sysid is None else sysid
-        texts: list = []
-        lock = threading.Lock()
-
-        def on_text(src, st):
-            if src == sysid:
-                with lock:
-                    texts.append(st)
-
-        self.text_listeners.append(on_text)
-        return texts, lambda: self.text_listeners.remove(on_text)
+        """(list, stop): the STATUSTEXTs vehicle `sysid` (default: the target) sends until `stop()`."""
+        return waiting.collect_texts(self, sysid)
 
     def check_alive(self) -> None:
-        v = self.vehicles.get(self.target) if self.target is not None else None
-        if v is not None and v.last_heartbeat_t is not None:
-            age = time.monotonic() - v.last_heartbeat_t
-            if age > VEHICLE_LOST_S:
-                raise VehicleLost(f"vehicle {self.target} lost: no heartbeat for {age:.1f} s")
+        """Raise VehicleLost when the target's heartbeats have stopped."""
+        waiting.check_alive(self)
 
-    # -- discovery -----------------------------------------------------------------------
+    # -- discovery (discovery.py) --------------------------------------------------------
     def wait_vehicle(self, sysid: int | None, timeout: float) -> VehicleState:
         """The vehicle to talk to: `sysid`, or the only one on the link. Raises NoVehicle."""
-        deadline = time.monotonic() + timeout
-        if sysid is not None:
-            ok = self.wait_for(lambda: sysid in self.vehicles, timeout, check_alive=False)
-            if not ok:
-                others = sorted(self.vehicles)
-                extra = f" (heard: {', '.join(map(str, others))})" if others else ""
-                raise NoVehicle(f"no vehicle with system id {sysid} on {self.url} within {timeout:g} s{extra}",
-                                self.describe_vehicles())
-            self._set_target(sysid)
-            return self.vehicles[sysid]
-        if not self.wait_for(lambda: bool(self.vehicles), timeout, check_alive=False):
-            raise NoVehicle(f"no vehicle heard on {self.url} within {timeout:g} s (is it running and sending "
-                            "to this address? a udpout: link needs the vehicle listening)")
-        t_end = min(deadline, time.monotonic() + DISCOVERY_EXTRA_S)
-        self.wait_for(lambda: False, max(0.0, t_end - time.monotonic()), check_alive=False)
-        with self.cond:
-            candidates = sorted(set(self.vehicles) | {s for s, t in self.traffic.items() if s != self.source_system})
-        if len(candidates) > 1:
-            # Give the others a moment to show their heartbeats, for a useful listing.
-            self.wait_for(lambda: all(c in self.vehicles for c in candidates),
-                          max(0.0, min(1.5, deadline - time.monotonic())), check_alive=False)
-            raise NoVehicle(f"{len(candidates)} systems on {self.url}; choose one with --sysid",
-                            self.describe_vehicles(candidates))
-        self._set_target(candidates[0])
-        return self.vehicles[self.target]
-
-    def _set_target(self, sysid: int) -> None:
-        self.target = sysid
-        self._next_ts = 0.0  # a first TIMESYNC at once: status shows the round trip without waiting
-        self.wake()
+        return discovery.wait_vehicle(self, sysid, timeout)
 
     def describe_vehicles(self, sysids=None) -> list[dict]:
-        with self.cond:
-            out = []
-            for s in sorted(sysids if sysids is not None else self.vehicles):
-                v = self.vehicles.get(s)
-                if v is None:
-                    out.append({"sysid": s})
-                    continue
-                snap = v.snapshot(time.monotonic())
-                out.append({k: snap.get(k) for k in ("sysid", "compid", "autopilot", "vehicle_type", "mode", "armed")})
-            return out
+        return discovery.describe_vehicles(self, sysids)
 
+    def set_target(self, sysid: int) -> None:
+        self.target = sysid
+        self.timesync_now()  # a first round trip at once: status shows it without waiting
+
+    # -- the state and the statistics ------------------------------------------------------
     @property
     def vehicle(self) -> VehicleState:
         return self.vehicles[self.target]
@@ -553,30 +263,27 @@ class Link:
         """Link quality seen from here, for the target vehicle."""
         now = time.monotonic()
         with self.cond:
-            out = {"url": self.url, "rx_frames": self.rx_frames, "rx_bad": self.rx_bad, "tx_frames": self.tx_frames,
-                   "rx_bytes": self.rx_bytes, "uptime_s": round(now - self.started, 3)}
-            v = self.vehicles.get(self.target)
-            if v is not None:
-                tr = self.seq.get((v.sysid, v.compid))
-                if tr is not None:
-                    out["received"] = tr.received
-                    out["lost"] = tr.lost
-                    out["loss_pct"] = tr.loss_pct
-                    out["seq_stuck"] = tr.stuck
-                    out["backwards"] = tr.backwards
-                if v.last_heartbeat_t is not None:
-                    out["heartbeat_age_s"] = round(now - v.last_heartbeat_t, 3)
-            rtt = self.rtt.summary()
-            out["rtt"] = rtt
-            out["rtt_ms"] = rtt["last_ms"] if rtt else None
-            out["vehicle_clock_rate"] = round(self.clock.rate, 3) if self.clock.rate else None
-            out["signing"] = self.signing_snapshot()
-            if self.radio is not None:
-                t, src, r = self.radio
-                out["radio"] = {"sysid": src[0], "compid": src[1], "age_s": round(now - t, 3), "rssi": r.rssi,
-                                "remrssi": r.remrssi, "txbuf_pct": r.txbuf, "noise": r.noise, "remnoise": r.remnoise,
-                                "rxerrors": r.rxerrors, "fixed": r.fixed}
-            else:
-                out["radio"] = None
-            out["rates_hz"] = {k: round(r, 2) for k, r in sorted(self.rates.rates(now).items())}
+            out = {"url": self.url, **self.stats.quality(now, self.vehicles.get(self.target)),
+                   "signing": self.signing.snapshot()}
+            out.update(self.stats.radio_and_rates(now))
             return out
+
+    @property
+    def seq(self) -> dict:
+        return self.stats.seq
+
+    @property
+    def rates(self):
+        return self.stats.rates
+
+    @property
+    def rtt(self):
+        return self.stats.rtt
+
+    @property
+    def rx_bytes(self) -> int:
+        return self.stats.rx_bytes
+
+    @property
+    def radio(self):
+        return self.stats.radio

@@ -2,7 +2,8 @@
 
 import pytest
 
-from fcuemu.groundstation.link import connection as link_mod
+from fcuemu.groundstation.link import waiting
+from fcuemu.groundstation.link.errors import VehicleLost
 
 
 def test_gcs_discovery_and_state(gcs_link):
@@ -14,7 +15,7 @@ def test_gcs_discovery_and_state(gcs_link):
 
 def test_gcs_vehicle_lost_is_reported(gcs_link, monkeypatch):
     v, link = gcs_link()
-    monkeypatch.setattr(link_mod, "VEHICLE_LOST_S", 0.3)
+    monkeypatch.setattr(waiting, "VEHICLE_LOST_S", 0.3)
     v.heartbeats = False
-    with pytest.raises(link_mod.VehicleLost, match="no heartbeat"):
+    with pytest.raises(VehicleLost, match="no heartbeat"):
         link.wait_for(lambda: False, 3.0)
