@@ -4,8 +4,10 @@ Every handler takes a Session (the open link and the protocol clients) and the p
 arguments, prints its human-readable text through `s.out`, and returns the JSON
 document of its result; failures raise GcsError with an exit code. `gcs shell` runs
 the same handlers on the same parser, one line at a time (commands/shell.py). The handlers live
-in commands/cmd_*.py, one module per command group; the shared plumbing (Output, Session,
-GcsError, the exit codes) in session.py.
+in commands/cmd_*.py, one module per command group; the command tree and the usage error in
+commands/tree.py; running one parsed command (the session, the handler, the document or the
+error report) in commands/dispatch.py; the shared plumbing (Output, Session, GcsError, the
+exit codes) in session.py.
 """
 
 from __future__ import annotations
@@ -18,21 +20,20 @@ from fcuemu.iolib.wire import GCS_PORT
 
 from .commands.cmd_flight import cmd_arm, cmd_disarm, cmd_goto, cmd_hold, cmd_land, cmd_mode, cmd_rtl, cmd_takeoff
 from .commands.cmd_logs import cmd_log, cmd_plot
-from .commands.cmd_mission import (_mission_error, cmd_mission_clear, cmd_mission_download, cmd_mission_start,
-                          cmd_mission_status, cmd_mission_upload)
-from .commands.cmd_params import (_param_error, cmd_param_diff, cmd_param_get, cmd_param_list, cmd_param_load,
-                         cmd_param_save, cmd_param_set)
+from .commands.cmd_mission import (cmd_mission_clear, cmd_mission_download, cmd_mission_start, cmd_mission_status,
+                                   cmd_mission_upload)
+from .commands.cmd_params import (cmd_param_diff, cmd_param_get, cmd_param_list, cmd_param_load, cmd_param_save,
+                                  cmd_param_set)
 from .commands.cmd_signing import cmd_signing_disable, cmd_signing_key, cmd_signing_setup
 from .commands.cmd_status import cmd_link, cmd_status, cmd_vehicles, cmd_wait, cmd_watch
-from .files import logs, paramfile, planfile
-from .link.errors import LinkError, VehicleLost
+from .commands.dispatch import command_label, run_parsed
+from .commands.shell import Shell
+from .commands.tree import COMMAND_TREE, Parser, UsageError
 from .protocols import modes
-from .protocols.mission import MissionError
-from .protocols.params import ParamError
 from .session import (EXIT_FILE, EXIT_INTERRUPTED, EXIT_LINK_LOST, EXIT_NO_VEHICLE, EXIT_OK, EXIT_REFUSED,
-                      EXIT_TIMEOUT, EXIT_USAGE, GcsError, Output, Session, _clean, open_session)
+                      EXIT_TIMEOUT, EXIT_USAGE, GcsError, Output, Session, open_session)
 
-__all__ = [  # also what other modules and tests take from here (the names moved to session.py are re-exported)
+__all__ = [  # the command line's names, for scripts and tests (from here, session.py and commands/)
     "EXIT_OK", "EXIT_REFUSED", "EXIT_NO_VEHICLE", "EXIT_TIMEOUT", "EXIT_LINK_LOST", "EXIT_FILE", "EXIT_USAGE",
     "EXIT_INTERRUPTED", "DEFAULT_URL", "COMMAND_TREE", "GcsError", "UsageError", "Parser", "Output", "Session",
     "open_session", "build_parser", "command_label", "run_parsed", "main",
@@ -41,29 +42,13 @@ __all__ = [  # also what other modules and tests take from here (the names moved
 DEFAULT_URL = f"udpin:0.0.0.0:{GCS_PORT}"
 
 
-class UsageError(Exception):
-    pass
-
-
-class Parser(argparse.ArgumentParser):
-    """argparse that raises instead of exiting with status 2 (2 means 'no vehicle' here)."""
-
-    def error(self, message):
-        raise UsageError(f"{self.prog}: {message}")
-
-
 # -- the shell: the same parser and handlers, one line at a time -----------------------------------
 def cmd_shell(s: Session, a) -> dict:
-    from .commands.shell import Shell
-
     code = Shell(s, build_parser()).run()
     return {"_exit": code, "_no_document": True}
 
 
 # -- the parser ---------------------------------------------------------------------------------
-NO_VEHICLE = {"log", "plot", "vehicles"}
-
-
 def _add(sub, name, handler, parents, help_, **kw):
     p = sub.add_parser(name, help=help_, description=help_, parents=parents, **kw)
     p.set_defaults(handler=handler, command_path=name)
@@ -240,86 +225,6 @@ def _env_int(name: str):
         return int(v) if v else None
     except ValueError:
         return None
-
-
-COMMAND_TREE = {
-    "status": None, "watch": None, "arm": None, "disarm": None, "takeoff": None, "land": None, "rtl": None,
-    "hold": None, "mode": None, "goto": None, "link": None, "wait": None, "vehicles": None,
-    "log": ["list", "last", "info"],
-    "plot": None, "shell": None,
-    "mission": ["upload", "download", "clear", "start", "status"],
-    "signing": ["setup", "key", "disable"],
-    "param": ["list", "get", "set", "save", "load", "diff"],
-}
-
-
-def command_label(a) -> str:
-    parts = [a.command]
-    for k in ("mission_command", "param_command", "signing_command"):
-        v = getattr(a, k, None)
-        if v:
-            parts.append(v)
-    return " ".join(parts)
-
-
-def run_parsed(a, session: Session | None, out: Output) -> int:
-    """Run one parsed command; print its document / error; return the exit code."""
-    label = command_label(a)
-    try:
-        if session is None and a.command not in NO_VEHICLE and not getattr(a, "no_vehicle", False):
-            with _closing(open_session(a, out)) as s:
-                doc = a.handler(s, a)
-        else:
-            if session is not None:
-                session.out = out
-            doc = a.handler(session, a)
-        code = doc.pop("_exit", EXIT_OK) if isinstance(doc, dict) else EXIT_OK
-        if out.json and not doc.pop("_no_document", False):
-            out.document(_clean({"ok": code == EXIT_OK, "command": label, "exit_code": code, **doc}))
-        return code
-    except GcsError as e:
-        return _report(out, label, e.code, str(e), e.details)
-    except VehicleLost as e:
-        return _report(out, label, EXIT_LINK_LOST, str(e), {})
-    except LinkError as e:
-        return _report(out, label, EXIT_LINK_LOST, str(e), {})
-    except MissionError as e:
-        g = _mission_error(e)
-        return _report(out, label, g.code, str(g), g.details)
-    except ParamError as e:
-        g = _param_error(e)
-        return _report(out, label, g.code, str(g), g.details)
-    except (planfile.PlanError, paramfile.ParamFileError, logs.LogError) as e:
-        return _report(out, label, EXIT_FILE, str(e), {})
-    except modes.UnknownMode as e:
-        return _report(out, label, EXIT_USAGE, str(e), {})
-    finally:
-        out.end_progress()
-
-
-class _closing:
-    def __init__(self, s: Session):
-        self.s = s
-
-    def __enter__(self):
-        return self.s
-
-    def __exit__(self, *exc):
-        self.s.link.close()
-        return False
-
-
-def _report(out: Output, label: str, code: int, message: str, details: dict) -> int:
-    if out.json:
-        out.document(_clean({**details, "ok": False, "command": label, "exit_code": code, "error": message}))
-    else:
-        out.warn(f"{label}: {message}")
-        vehicles = details.get("vehicles")
-        if vehicles:
-            for v in vehicles:
-                out.err.write(f"  sysid {v.get('sysid')}: {v.get('autopilot') or '?'} {v.get('vehicle_type') or ''} "
-                              f"{v.get('mode') or ''}\n")
-    return code
 
 
 def main(argv=None) -> int:

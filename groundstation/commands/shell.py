@@ -20,8 +20,10 @@ import sys
 import threading
 
 from ..protocols import conditions, modes
+from ..session import EXIT_OK, EXIT_USAGE, Output
 from . import dashboard
-from ..cli import COMMAND_TREE, EXIT_OK, EXIT_USAGE, Output, UsageError, run_parsed
+from .dispatch import run_parsed
+from .tree import COMMAND_TREE, UsageError
 
 SHELL_WORDS = ["help", "quit", "exit"]
 FILE_ARGS = {("mission", "upload"), ("mission", "download"), ("param", "save"), ("param", "load"),

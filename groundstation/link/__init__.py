@@ -1,1 +1,1 @@
-"""The connection to the vehicles: transport, receiver thread, signing, subscriptions, vehicle state, statistics, tlog."""
+"""The connection to the vehicles: transport, receiver thread, signing, subscriptions, state, statistics, tlog."""
