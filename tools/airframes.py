@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 
+from fcuemu.fcu.control.mixer import ROTOR_PARAMS  # the firmware's per-rotor parameters, PX4 motor order
 from fcuemu.sim.airframe import Airframe, load_airframe
 from fcuemu.sim.plant import PlantConfig
 
@@ -52,14 +53,6 @@ SEED000_PRESETS: dict[str, dict[str, float]] = {
                      "BS_C5": 4.55, "BS_C6": 21.67},
 }
 
-# The firmware's per-rotor parameters (fcu/params/defs/ca.py), in PX4 motor order:
-# position x, y, z, thrust at full command, moment ratio.
-ROTOR_PARAMS = (
-    ("CA_ROTOR0_PX", "CA_ROTOR0_PY", "CA_ROTOR0_PZ", "CA_ROTOR0_CT", "CA_ROTOR0_KM"),
-    ("CA_ROTOR1_PX", "CA_ROTOR1_PY", "CA_ROTOR1_PZ", "CA_ROTOR1_CT", "CA_ROTOR1_KM"),
-    ("CA_ROTOR2_PX", "CA_ROTOR2_PY", "CA_ROTOR2_PZ", "CA_ROTOR2_CT", "CA_ROTOR2_KM"),
-    ("CA_ROTOR3_PX", "CA_ROTOR3_PY", "CA_ROTOR3_PZ", "CA_ROTOR3_CT", "CA_ROTOR3_KM"),
-)
 
 
 def model_params(mass_kg: float, inertia_kg_m2, rotors, omega_max_rad_s: float,
