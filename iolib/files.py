@@ -11,6 +11,11 @@ import tempfile
 
 
 def atomic_write(path: str, data: bytes | str, mode: int = 0o644) -> None:
+    atomic_write_with(path, lambda f: f.write(data.encode("utf-8") if isinstance(data, str) else data), mode)
+
+
+def atomic_write_with(path: str, write, mode: int = 0o644) -> None:
+    """The same, for a writer: `write(f)` fills the binary file object `f` (e.g. numpy's savez)."""
     directory = os.path.dirname(os.path.abspath(path))
     os.makedirs(directory, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{os.path.basename(path)}.", suffix=".tmp", dir=directory)  # 0600
@@ -18,7 +23,7 @@ def atomic_write(path: str, data: bytes | str, mode: int = 0o644) -> None:
         if mode != 0o600:
             os.fchmod(fd, mode)
         with os.fdopen(fd, "wb") as f:
-            f.write(data.encode("utf-8") if isinstance(data, str) else data)
+            write(f)
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)

@@ -98,7 +98,7 @@ class SimVehicle:
             self.conn = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=CLIENT_SYSID,
                                                    source_component=CLIENT_COMPID, dialect="common")
             if self.spec.signing_key:  # a signing vehicle answers only signed commands (pymavlink signs)
-                from fcuemu.fcu.mavlink.signing import key_from_text
+                from fcuemu.iolib.signing import key_from_text
 
                 self.conn.setup_signing(key_from_text(self.spec.signing_key), sign_outgoing=True,
                                         allow_unsigned_callback=lambda mav, msg_id: True)

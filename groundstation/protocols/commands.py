@@ -146,19 +146,21 @@ class CommandClient:
         message arrives (the ACK may come after it); a refusing ACK ends the wait early."""
         link = self.link
         ts, tc = self._target()
-        per_try = timeout / max(1, tries)
+        refused = object()
+        sent = [0]  # copies sent: the confirmation field of the next
+
+        def send():
+            link.send(mavlink.MAVLink_command_long_message(ts, tc, mavlink.MAV_CMD_REQUEST_MESSAGE, sent[0],
+                                                           float(msg_id), NAN, NAN, NAN, NAN, NAN, 0.0))
+            sent[0] += 1
+
+        def accept(m):
+            if m.get_type() == msg_type:
+                return m
+            if m.command == mavlink.MAV_CMD_REQUEST_MESSAGE and m.result not in (ACCEPTED, IN_PROGRESS):
+                return refused
+            return None
+
         with link.subscribe({msg_type, "COMMAND_ACK"}, link.target) as sub:
-            for attempt in range(tries):
-                link.send(mavlink.MAVLink_command_long_message(ts, tc, mavlink.MAV_CMD_REQUEST_MESSAGE, attempt,
-                                                               float(msg_id), NAN, NAN, NAN, NAN, NAN, 0.0))
-                deadline = time.monotonic() + per_try
-                while True:
-                    m = sub.get(deadline - time.monotonic())
-                    if m is None:
-                        link.check_alive()
-                        break
-                    if m.get_type() == msg_type:
-                        return m
-                    if m.command == mavlink.MAV_CMD_REQUEST_MESSAGE and m.result not in (ACCEPTED, IN_PROGRESS):
-                        return None
-        return None
+            got = link.ask(sub, send, accept, tries, timeout / max(1, tries))
+        return None if got is refused else got

@@ -22,6 +22,8 @@ import traceback
 
 import numpy as np
 
+from fcuemu.iolib.files import atomic_write, atomic_write_with
+
 from ..scenario import format as scenario_format
 from ..scenario.assertions import evaluate, evaluate_all, signals
 from ..scenario.drivers import MilDriver, PilDriver
@@ -108,20 +110,11 @@ def main(spec: dict, scratch: str, engine_pid: int) -> None:
             shutil.rmtree(scratch, ignore_errors=True)
         os._exit(3)
     if steps is not None:
-        _atomic(os.path.join(scratch, STEPS), lambda f: np.savez_compressed(f, **steps), binary=True)
-    _atomic(os.path.join(scratch, RESULT), lambda f: json.dump(result, f, indent=1, allow_nan=True))
+        atomic_write_with(os.path.join(scratch, STEPS), lambda f: np.savez_compressed(f, **steps))
+    atomic_write(os.path.join(scratch, RESULT), json.dumps(result, indent=1, allow_nan=True))
     sys.stdout.flush()
     sys.stderr.flush()
     os._exit(0)
-
-
-def _atomic(path: str, write, binary: bool = False) -> None:
-    tmp = f"{path}.tmp-{os.getpid()}"
-    with open(tmp, "wb" if binary else "w", **({} if binary else {"encoding": "utf-8"})) as f:
-        write(f)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
 
 
 def materialize(spec: dict, directory: str) -> dict:
@@ -155,8 +148,8 @@ def fly(spec: dict, scratch: str) -> tuple[dict, dict | None]:
             driver = MilDriver(sc)
         else:
             driver = PilDriver(sc, speed=0.0, log_dir=os.path.join(scratch, "logs"))
-            _atomic(os.path.join(scratch, PIDS),
-                    lambda f: json.dump({n: c.pid for n, c in driver.v.group.children.items()}, f))
+            atomic_write(os.path.join(scratch, PIDS),
+                         json.dumps({n: c.pid for n, c in driver.v.group.children.items()}))
         result["timing"]["start_s"] = time.monotonic() - t_start
         run = ScenarioRunner(sc, driver).run()
         if hasattr(driver, "stop"):
