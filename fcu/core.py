@@ -9,7 +9,7 @@ the process are the bytes that fly in-process. The tasks talk through the bus
 - the input methods (`on_sensor`, `on_gps`, `on_battery`, `on_truth`, `set_manual`,
   `put_offboard`), which the links call between ticks;
 - `commander`: every request (arm, modes, takeoff, land, home, failsafes) with its result;
-- `params`, `mission` (the stored mission), `frame` (lat/lon <-> the estimate's NED),
+- `params`, `mission`, `fence`, `rally` (the stored lists), `frame` (lat/lon <-> the estimate's NED),
   `cruise` (DO_CHANGE_SPEED), and `take_events()` (what to tell the ground).
 
 Frames and units as everywhere: NED / FRD, SI, quaternions w-first.
@@ -28,6 +28,8 @@ from .control.chain import ControlChain
 from .control.mixer import AllocationError
 from .estimator import Estimator, EstimatorConfig
 from .estimator.geo import LocalFrame
+from .mission.fence import FenceStore
+from .mission.rally import RallyStore
 from .mission.store import MissionStore
 from .modes.context import CruiseSpeed, ModeContext
 from .tasks import CONTROL_HZ, SLOW_HZ
@@ -58,9 +60,12 @@ class Firmware:
         self.estimator = Estimator(EstimatorConfig.from_params(params))
         self.battery_est = BatteryEstimator(params)
         self.mission = MissionStore()
+        self.fence = FenceStore()
+        self.rally = RallyStore()
         self.frame = LocalFrame()
         self.cruise = CruiseSpeed(params)
-        self.commander = Commander(ModeContext(self.bus, params, self.mission, self.frame, self.cruise, self.event))
+        self.commander = Commander(ModeContext(self.bus, params, self.mission, self.frame, self.cruise, self.event,
+                                               self.fence, self.rally))
         self.control = ControlChain(params)
         self._params_version = params.version
         self._slow_ticks = 0

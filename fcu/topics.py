@@ -174,6 +174,21 @@ class VehicleStatus:
 
 
 @dataclass(frozen=True, slots=True)
+class GeofenceStatus:
+    """PX4 geofence_result: what the fence monitor found (fcu/commander/geofence.py)."""
+
+    time_us: int = 0
+    configured: bool = False      # a fence is uploaded, or GF_MAX_HOR_DIST / GF_MAX_VER_DIST is set
+    action: int = 0               # GF_ACTION (0: nothing is checked)
+    breached: bool = False
+    max_dist_triggered: bool = False
+    max_alt_triggered: bool = False
+    custom_fence_triggered: bool = False
+    breach_count: int = 0
+    breach_time_us: int = 0       # when the last breach began
+
+
+@dataclass(frozen=True, slots=True)
 class StatusEvent:
     """A human-readable event for the ground (becomes a STATUSTEXT)."""
 
@@ -277,7 +292,7 @@ class Bus:
     """The latest instance of every topic (PX4's uORB, one instance each): tasks read and publish here."""
 
     __slots__ = ("sensor", "sensor_times", "gps", "truth", "manual_control", "offboard_setpoint", "estimate",
-                 "estimator_status", "battery", "home", "vehicle_status", "control_mode",
+                 "estimator_status", "battery", "home", "vehicle_status", "geofence_status", "control_mode",
                  "trajectory_setpoint", "attitude_setpoint", "takeoff_status", "torque_setpoint", "rates_setpoint", "actuator_outputs")
 
     def __init__(self):
@@ -292,6 +307,7 @@ class Bus:
         self.battery = BatteryState()
         self.home = Home()
         self.vehicle_status = VehicleStatus()
+        self.geofence_status = GeofenceStatus()
         self.control_mode = ControlMode()
         self.trajectory_setpoint = TrajectorySetpoint()
         self.attitude_setpoint: AttitudeSetpoint | RatesSetpoint | None = None

@@ -20,6 +20,8 @@ from fcuemu.iolib.wire import GCS_PORT
 
 from .commands.cmd_flight import cmd_arm, cmd_disarm, cmd_goto, cmd_hold, cmd_land, cmd_mode, cmd_rtl, cmd_takeoff
 from .commands.cmd_logs import cmd_log, cmd_plot
+from .commands.cmd_fence import (cmd_fence_clear, cmd_fence_download, cmd_fence_upload, cmd_rally_clear,
+                                 cmd_rally_download, cmd_rally_upload)
 from .commands.cmd_mission import (cmd_mission_clear, cmd_mission_download, cmd_mission_start, cmd_mission_status,
                                    cmd_mission_upload)
 from .commands.cmd_params import (cmd_param_diff, cmd_param_get, cmd_param_list, cmd_param_load, cmd_param_save,
@@ -39,6 +41,9 @@ __all__ = [  # the command line's names, for scripts and tests (from here, sessi
     "open_session", "build_parser", "command_label", "run_parsed", "main",
 ]
 
+FENCE_COMMANDS = {("fence", "upload"): cmd_fence_upload, ("fence", "download"): cmd_fence_download,
+                  ("fence", "clear"): cmd_fence_clear, ("rally", "upload"): cmd_rally_upload,
+                  ("rally", "download"): cmd_rally_download, ("rally", "clear"): cmd_rally_clear}
 DEFAULT_URL = f"udpin:0.0.0.0:{GCS_PORT}"
 
 
@@ -150,6 +155,17 @@ def build_parser() -> Parser:
     tmo(x, 5.0)
     x = _add(msub, "status", cmd_mission_status, c, "current item, total, mission state")
     tmo(x, 3.0)
+
+    for kind, what, section in (("fence", "geofence", "geoFence"), ("rally", "rally points", "rallyPoints")):
+        fp = _add(sub, kind, None, c, f"the {what}: upload / download / clear (a .plan file's {section} section)")
+        fsub = fp.add_subparsers(dest=f"{kind}_command", metavar="ACTION", parser_class=Parser)
+        fsub.required = True
+        x = _add(fsub, "upload", FENCE_COMMANDS[kind, "upload"], c, f"upload the {section} section of a .plan FILE")
+        x.add_argument("file", metavar="FILE")
+        x = _add(fsub, "download", FENCE_COMMANDS[kind, "download"], c,
+                 f"download the vehicle's {what} (to a .plan FILE, or print it)")
+        x.add_argument("file", nargs="?", metavar="FILE")
+        _add(fsub, "clear", FENCE_COMMANDS[kind, "clear"], c, f"delete the vehicle's {what}")
 
     pp = _add(sub, "param", None, c, "parameters: list / get / set / save / load / diff")
     psub = pp.add_subparsers(dest="param_command", metavar="ACTION", parser_class=Parser)

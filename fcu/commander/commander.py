@@ -14,8 +14,10 @@ import math
 
 from ..modes import BOOT_MODE, HOLD, LAND, MODES, RTL, TAKEOFF
 from ..topics import Home, VehicleStatus
+from ..mission.fence import FenceStore
 from . import checks, health
 from .failsafe import DISARM, TERMINATE, Failsafe
+from .geofence import GeofenceMonitor
 from .land_detector import LandDetector
 from .result import OK, CommandResult, denied, rejected, UNSUPPORTED
 
@@ -41,6 +43,8 @@ class Commander:
         self.check_failures: list[str] = ["starting"]
         self.land_detector = LandDetector(self.params)
         self.failsafes = Failsafe(self)
+        self.geofence = GeofenceMonitor(ctx.fence if ctx.fence is not None else FenceStore(), self.params, ctx.frame)
+        self._fence_version = self.geofence.fence.version
         self.health = 0
         self._announced_ready = False
         self._publish(0)
@@ -271,5 +275,33 @@ class Commander:
                 self.event(6, "Ready for takeoff!")
         if self.armed or self.failsafe is None:
             self.failsafes.update(t_us)
+        if self.geofence.fence.version != self._fence_version:
+            self._load_fence()
+        if self.geofence.due(t_us):
+            last = bus.geofence_status
+            status = bus.geofence_status = self.geofence.check(t_us, bus.estimate, bus.gps, bus.home, last)
+            if status.breached and not last.breached:
+                self.failsafes.geofence_breach(t_us, status)
         self.health = health.flags(self, t_us)
         self._publish(t_us)
+
+    def _load_fence(self) -> None:
+        """A new fence: keep only the shapes PX4 would keep, those that hold home and, while flying with
+        GF_ACTION set, the vehicle (PX4's checkHomeRequirementsForGeofence / ...CurrentPosition...)."""
+        gf = self.geofence
+        self._fence_version = gf.fence.version
+        bus = self.bus
+        est, home = bus.estimate, bus.home
+        keep = []
+        for i, shape in enumerate(gf.fence.shapes):
+            if home.valid and est.global_valid and not gf.shape_contains(est, i, home.pos_ned_m[0], home.pos_ned_m[1]):
+                self.event(2, "Geofence invalid, doesn't contain Home position")
+                continue
+            pos = gf.position(est, bus.gps)
+            if (self.params["GF_ACTION"] != 0 and not self.landed and pos is not None
+                    and not gf.shape_contains(est, i, pos[0], pos[1])):
+                self.event(2, "Geofence invalid, doesn't contain current vehicle position")
+                continue
+            keep.append(shape)
+        if len(keep) != len(gf.fence.shapes):
+            gf.fence.keep_shapes(keep)

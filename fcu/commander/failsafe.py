@@ -17,6 +17,8 @@ DISARM, TERMINATE, WARN = "disarm", "terminate", None
 
 DLL_ACTIONS = {0: WARN, 1: HOLD, 2: RETURN, 3: LAND, 5: TERMINATE, 6: DISARM}
 RCL_ACTIONS = {1: HOLD, 2: RETURN, 3: LAND, 5: TERMINATE, 6: DISARM}
+# GF_ACTION (PX4's geofence_violation_action); 0 means the fence is not even checked.
+GF_ACTIONS = {1: WARN, 2: HOLD, 3: RETURN, 4: TERMINATE, 5: LAND}
 # COM_OBL_RC_ACT: position/altitude/manual need sticks we may not have: Hold is the safe stand-in.
 OBL_ACTIONS = {0: HOLD, 1: HOLD, 2: HOLD, 3: RETURN, 4: LAND, 5: HOLD, 6: TERMINATE, 7: DISARM}
 
@@ -63,6 +65,16 @@ class Failsafe:
         else:
             self.position_lost_since = None
         self._battery(t_us, airborne)
+
+    def geofence_breach(self, t_us: int, status) -> None:
+        """A breach began (fcu/commander/geofence.py): say which limit, act per GF_ACTION while flying."""
+        c = self.c
+        what = ("maximum distance from home" if status.max_dist_triggered else
+                "maximum altitude" if status.max_alt_triggered else "fence")
+        action = GF_ACTIONS.get(status.action)
+        c.event(2 if action else 4, f"Geofence breached: {what}")
+        if c.armed and not c.landed and action:
+            c.trigger_failsafe("geofence breached", action, t_us)
 
     def _battery(self, t_us: int, airborne: bool) -> None:
         c, p = self.c, self.c.params

@@ -21,17 +21,17 @@ Out-of-range requests get MAV_MISSION_INVALID_SEQUENCE.
 
 Clear: MISSION_CLEAR_ALL -> MISSION_ACK. Set current: MISSION_SET_CURRENT -> MISSION_CURRENT.
 
-Mission types: 0 (mission) is stored and flown. Fence (1) and rally points (2) are not
-supported by this emulator: a download gets an empty list (MISSION_COUNT 0), an upload of
-an empty list or a clear is ACCEPTED, an upload with items gets MAV_MISSION_UNSUPPORTED and
-a STATUSTEXT saying so (a fence we would silently not enforce is worse than a refusal).
-AUTOPILOT_VERSION accordingly does not claim MISSION_FENCE / MISSION_RALLY.
+Mission types, each with its own store and the same protocol: 0 the mission (fcu/mission/store.py,
+flown by AUTO.MISSION), 1 the geofence (fcu/mission/fence.py, enforced by the commander), 2 rally
+points (fcu/mission/rally.py, return mode's destinations). Only one upload runs at a time.
+MISSION_CLEAR_ALL with MAV_MISSION_TYPE_ALL clears all three. Other types: MAV_MISSION_UNSUPPORTED.
 """
 
 from __future__ import annotations
 
 import math
 
+from ..mission import fence, rally
 from ..mission import store as st
 from .dialect import mavlink as m
 
@@ -41,7 +41,7 @@ ACK_MEMORY_S = 5.0
 DOWNLOAD_MEMORY_S = 10.0
 
 TYPE_MISSION, TYPE_FENCE, TYPE_RALLY, TYPE_ALL = 0, 1, 2, 255
-_UNSTORED_TYPES = (TYPE_FENCE, TYPE_RALLY)
+TYPE_NAMES = {TYPE_MISSION: "Mission", TYPE_FENCE: "Geofence", TYPE_RALLY: "Rally point"}
 _GLOBAL_INT_FRAMES = st.GLOBAL_FRAMES | st.RELATIVE_FRAMES
 
 ACCEPTED = m.MAV_MISSION_ACCEPTED
@@ -74,11 +74,12 @@ def _int_or_zero(v: float) -> int:
 
 
 class _Upload:
-    __slots__ = ("ep", "partner", "items", "missing", "requested", "last_progress", "last_request")
+    __slots__ = ("ep", "partner", "mission_type", "items", "missing", "requested", "last_progress", "last_request")
 
-    def __init__(self, ep, partner, count: int, now: float):
+    def __init__(self, ep, partner, count: int, now: float, mission_type: int = TYPE_MISSION):
         self.ep = ep
         self.partner = partner
+        self.mission_type = mission_type
         self.items: list = [None] * count
         self.missing = count
         self.requested = 0
@@ -94,6 +95,14 @@ class _Upload:
         return self.first_missing(0) if start else -1
 
 
+def _max_items(mission_type: int) -> int:
+    return {TYPE_MISSION: st.MAX_ITEMS, TYPE_FENCE: fence.MAX_ITEMS, TYPE_RALLY: rally.MAX_ITEMS}[mission_type]
+
+
+# Checks of one item as it arrives (the whole list is checked again before it replaces the stored one).
+_VALIDATE = {TYPE_MISSION: st.validate, TYPE_FENCE: fence.validate_item, TYPE_RALLY: rally.validate_item}
+
+
 class MissionServer:
     """One per vehicle; `handle` takes the mission messages of every link, `tick` runs the retry timers."""
 
@@ -101,8 +110,14 @@ class MissionServer:
                 "MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK", "MISSION_CLEAR_ALL",
                 "MISSION_SET_CURRENT")
 
-    def __init__(self, store: st.MissionStore, statustext, current_msg=None):
+    def __init__(self, store: st.MissionStore, statustext, current_msg=None, fence_store=None, rally_store=None):
         self.store = store
+        # mission type -> its store (items, replace(), clear()); fence and rally are optional
+        self.stores = {TYPE_MISSION: store}
+        if fence_store is not None:
+            self.stores[TYPE_FENCE] = fence_store
+        if rally_store is not None:
+            self.stores[TYPE_RALLY] = rally_store
         self.statustext = statustext  # (severity, text) -> STATUSTEXT on every link
         self.current_msg = current_msg  # () -> MISSION_CURRENT (for MISSION_SET_CURRENT replies)
         self.upload: _Upload | None = None
@@ -131,13 +146,13 @@ class MissionServer:
     def _request(self, up: _Upload, seq: int, now: float) -> None:
         up.requested = seq
         up.last_request = now
-        up.ep.send(m.MAVLink_mission_request_int_message(up.partner[0], up.partner[1], seq, TYPE_MISSION))
+        up.ep.send(m.MAVLink_mission_request_int_message(up.partner[0], up.partner[1], seq, up.mission_type))
 
     def _fail(self, up: _Upload, result: int, text: str) -> None:
         self.upload = None
         self.stats["rejected"] += 1
-        self._ack(up.ep, up.partner, result, TYPE_MISSION)
-        self.statustext(4, f"Mission upload rejected: {text}")
+        self._ack(up.ep, up.partner, result, up.mission_type)
+        self.statustext(4, f"{TYPE_NAMES[up.mission_type]} upload rejected: {text}")
 
     def tick(self, now: float) -> None:
         up = self.upload
@@ -145,8 +160,10 @@ class MissionServer:
             if now - up.last_progress > TIMEOUT_S:
                 self.upload = None
                 self.stats["timeouts"] += 1
-                self._ack(up.ep, up.partner, CANCELLED, TYPE_MISSION)
-                self.statustext(4, f"Mission upload timed out waiting for item {up.requested}; mission unchanged")
+                self._ack(up.ep, up.partner, CANCELLED, up.mission_type)
+                what = TYPE_NAMES[up.mission_type]
+                self.statustext(4, f"{what} upload timed out waiting for item {up.requested}; "
+                                   f"{what.lower()} list unchanged")
             elif now - up.last_request >= RETRY_S:
                 self.stats["retries"] += 1
                 self._request(up, up.requested, now)
@@ -159,44 +176,37 @@ class MissionServer:
     # -- upload -----------------------------------------------------------------------
     def _on_count(self, ep, msg, partner, now) -> None:
         mt, n = msg.mission_type, msg.count
-        if mt in _UNSTORED_TYPES:
-            if n == 0:
-                self._ack(ep, partner, ACCEPTED, mt)
-            else:
-                self._ack(ep, partner, UNSUPPORTED, mt)
-                self.statustext(4, f"Mission upload refused: {'geofence' if mt == TYPE_FENCE else 'rally points'} "
-                                   "not supported by this vehicle")
-            return
-        if mt != TYPE_MISSION:
+        store = self.stores.get(mt)
+        if store is None:
             self._ack(ep, partner, UNSUPPORTED, mt)
             return
         up = self.upload
-        if up is not None and up.partner != partner and now - up.last_progress <= TIMEOUT_S:
+        if up is not None and (up.partner != partner or up.mission_type != mt) and now - up.last_progress <= TIMEOUT_S:
             self._ack(ep, partner, DENIED, mt)
-            self.statustext(4, "Mission upload refused: another client is uploading")
+            self.statustext(4, f"{TYPE_NAMES[mt]} upload refused: another upload is running")
             return
         self._done.pop(partner, None)
-        if n > st.MAX_ITEMS:
+        limit = _max_items(mt)
+        if n > limit:
             self.upload = None
             self._ack(ep, partner, NO_SPACE, mt)
-            self.statustext(4, f"Mission upload refused: {n} items, at most {st.MAX_ITEMS} fit")
+            self.statustext(4, f"{TYPE_NAMES[mt]} upload refused: {n} items, at most {limit} fit")
             return
         if n == 0:
             self.upload = None
-            self.store.clear()
+            store.clear()
             self._ack(ep, partner, ACCEPTED, mt)
             return
-        self.upload = up = _Upload(ep, partner, n, now)  # a new COUNT (also a repeated one) restarts
+        self.upload = up = _Upload(ep, partner, n, now, mt)  # a new COUNT (also a repeated one) restarts
         self._request(up, 0, now)
 
     def _on_item(self, ep, msg, partner, now) -> None:
-        if msg.mission_type != TYPE_MISSION:
-            return
+        mt = msg.mission_type
         up = self.upload
-        if up is None or up.partner != partner:
+        if up is None or up.partner != partner or up.mission_type != mt:
             done = self._done.get(partner)
-            if done is not None and msg.seq == done[1] - 1:
-                self._ack(ep, partner, done[2], TYPE_MISSION)  # our final ACK was lost: say it again
+            if done is not None and msg.seq == done[1] - 1 and done[4] == mt:
+                self._ack(ep, partner, done[2], mt)  # our final ACK was lost: say it again
             return
         seq = msg.seq
         if not 0 <= seq < len(up.items):
@@ -207,7 +217,7 @@ class MissionServer:
             return
         item = item_from_msg(msg)
         try:
-            st.validate(item)
+            _VALIDATE[mt](item)
         except st.MissionError as e:
             self._fail(up, e.code, str(e))
             return
@@ -222,48 +232,48 @@ class MissionServer:
 
     def _finish_upload(self, up: _Upload, now: float) -> None:
         self.upload = None
+        mt = up.mission_type
         try:
-            self.store.replace(up.items)
+            self.stores[mt].replace(up.items)
         except st.MissionError as e:
             self.stats["rejected"] += 1
-            self._done[up.partner] = (now, len(up.items), e.code, up.ep)
-            self._ack(up.ep, up.partner, e.code, TYPE_MISSION)
-            self.statustext(4, f"Mission upload rejected: {e}")
+            self._done[up.partner] = (now, len(up.items), e.code, up.ep, mt)
+            self._ack(up.ep, up.partner, e.code, mt)
+            self.statustext(4, f"{TYPE_NAMES[mt]} upload rejected: {e}")
             return
         self.stats["uploads"] += 1
-        self._done[up.partner] = (now, len(up.items), ACCEPTED, up.ep)
-        self._ack(up.ep, up.partner, ACCEPTED, TYPE_MISSION)
+        self._done[up.partner] = (now, len(up.items), ACCEPTED, up.ep, mt)
+        self._ack(up.ep, up.partner, ACCEPTED, mt)
 
     # -- download ---------------------------------------------------------------------
     def _on_request_list(self, ep, msg, partner, now) -> None:
         mt = msg.mission_type
-        if mt in _UNSTORED_TYPES:
-            ep.send(m.MAVLink_mission_count_message(partner[0], partner[1], 0, mt))
-            return
-        if mt != TYPE_MISSION:
+        store = self.stores.get(mt)
+        if store is None:
             self._ack(ep, partner, UNSUPPORTED, mt)
             return
-        items = self.store.items
+        items = store.items
         if items:
             self._downloads[(partner, mt)] = (now, items)
         ep.send(m.MAVLink_mission_count_message(partner[0], partner[1], len(items), mt))
 
     def _on_request(self, ep, msg, partner, now) -> None:
         mt = msg.mission_type
-        if mt != TYPE_MISSION:
-            self._ack(ep, partner, INVALID_SEQUENCE if mt in _UNSTORED_TYPES else UNSUPPORTED, mt)
+        store = self.stores.get(mt)
+        if store is None:
+            self._ack(ep, partner, UNSUPPORTED, mt)
             return
         snap = self._downloads.get((partner, mt))
-        items = snap[1] if snap is not None else self.store.items
+        items = snap[1] if snap is not None else store.items
         seq = msg.seq
         if not 0 <= seq < len(items):
             self._ack(ep, partner, INVALID_SEQUENCE, mt)
-            self.statustext(4, f"Mission download: item {seq} requested, the mission has {len(items)}")
+            self.statustext(4, f"{TYPE_NAMES[mt]} download: item {seq} requested, the list has {len(items)}")
             return
         if snap is not None:
             self._downloads[(partner, mt)] = (now, items)
         it = items[seq]
-        current = 1 if seq == self.store.current else 0
+        current = 1 if mt == TYPE_MISSION and seq == self.store.current else 0
         if msg.get_type() == "MISSION_REQUEST_INT":
             out = m.MAVLink_mission_item_int_message(partner[0], partner[1], seq, it.frame, it.command, current,
                                                      it.autocontinue, it.param1, it.param2, it.param3, it.param4,
@@ -280,21 +290,23 @@ class MissionServer:
         if self._downloads.pop((partner, msg.mission_type), None) is not None:
             self.stats["downloads"] += 1
         up = self.upload
-        if up is not None and up.partner == partner and msg.mission_type == TYPE_MISSION:
+        if up is not None and up.partner == partner and msg.mission_type == up.mission_type:
             # The client gave up (or cancelled) its upload.
             self.upload = None
-            self.statustext(6, "Mission upload cancelled by the client; mission unchanged")
+            what = TYPE_NAMES[up.mission_type]
+            self.statustext(6, f"{what} upload cancelled by the client; {what.lower()} list unchanged")
 
     # -- clear / set current --------------------------------------------------------------
     def _on_clear(self, ep, msg, partner, now) -> None:
         mt = msg.mission_type
-        if mt in (TYPE_MISSION, TYPE_ALL):
-            if self.upload is not None:
-                self.upload = None
-            self.store.clear()
-        elif mt not in _UNSTORED_TYPES:
+        targets = list(self.stores) if mt == TYPE_ALL else [mt]
+        if any(t not in self.stores for t in targets):
             self._ack(ep, partner, UNSUPPORTED, mt)
             return
+        if self.upload is not None and self.upload.mission_type in targets:
+            self.upload = None
+        for t in targets:
+            self.stores[t].clear()
         self._ack(ep, partner, ACCEPTED, mt)
 
     def _on_set_current(self, ep, msg, partner, now) -> None:

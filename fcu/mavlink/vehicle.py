@@ -43,7 +43,7 @@ class VehicleInterface:
         self._forward_to_sim = forward_to_sim
         self.params = ParamServer(fw.params, self.statustext)
         self.params.broadcast = self.links.broadcast
-        self.missions = MissionServer(fw.mission, self.statustext, self.telemetry.mission_current)
+        self.missions = MissionServer(fw.mission, self.statustext, self.telemetry.mission_current, fw.fence, fw.rally)
         self.offboard = OffboardHandler(fw, self.statustext)
         self._sim_requests: list = []  # (endpoint, (sysid, compid), command) awaiting the sim's ack
         self._recent: dict = {}  # (src, command) -> (wall time, CommandResult)

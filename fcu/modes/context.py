@@ -1,4 +1,5 @@
-"""What a flight mode sees and may do: the bus's topics, parameters, the mission, the local frame, events.
+"""What a flight mode sees and may do: the bus's topics, parameters, the mission, fence and rally
+points, the local frame, events.
 
 A mode gets this narrow context instead of the whole firmware. It reads topics (estimate,
 home, pilot and offboard input, the commander's status), converts between lat/lon/alt and
@@ -31,12 +32,14 @@ class CruiseSpeed:
 
 
 class ModeContext:
-    __slots__ = ("bus", "params", "mission", "frame", "cruise", "event")
+    __slots__ = ("bus", "params", "mission", "fence", "rally", "frame", "cruise", "event")
 
-    def __init__(self, bus, params, mission, frame, cruise: CruiseSpeed, event):
+    def __init__(self, bus, params, mission, frame, cruise: CruiseSpeed, event, fence=None, rally=None):
         self.bus = bus
         self.params = params
         self.mission = mission  # fcu/mission/store.py: the stored mission and its progress
+        self.fence = fence      # fcu/mission/fence.py FenceStore (the commander enforces it)
+        self.rally = rally      # fcu/mission/rally.py RallyStore (return mode's safe points)
         self.frame = frame      # fcu/estimator/geo.py LocalFrame
         self.cruise = cruise
         self.event = event      # event(severity, text): a STATUSTEXT for the ground

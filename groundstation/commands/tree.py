@@ -11,6 +11,8 @@ COMMAND_TREE = {
     "log": ["list", "last", "info"],
     "plot": None, "shell": None,
     "mission": ["upload", "download", "clear", "start", "status"],
+    "fence": ["upload", "download", "clear"],
+    "rally": ["upload", "download", "clear"],
     "signing": ["setup", "key", "disable"],
     "param": ["list", "get", "set", "save", "load", "diff"],
 }

@@ -1,7 +1,7 @@
 """The task table (fcu/tasks.py) is the truth: each task reads and writes exactly the topics its row names.
 
-A MIL flight (take off, offboard attitude and its failsafe, the pilot's sticks, return and
-land) runs with a bus that records, per task, every topic read and published, with the
+A MIL flight (take off, offboard attitude and its failsafe, the pilot's sticks, a mission,
+return and land) runs with a bus that records, per task, every topic read and published, with the
 shell's telemetry (every stream) and step log beside the core tasks; every topic a task
 touches must be in its row, and every topic a row names must have been touched by the flight.
 """
@@ -13,6 +13,7 @@ import pytest
 from fcuemu.fcu.mavlink.endpoint import Endpoint
 from fcuemu.fcu.mavlink.streams import STREAMS
 from fcuemu.fcu.mavlink.vehicle import VehicleInterface
+from fcuemu.fcu.mission.store import MissionItem
 from fcuemu.fcu.scheduler import Scheduler
 from fcuemu.fcu.tasks import BY_NAME, CORE, SHELL, TASKS, add_tasks, table
 from fcuemu.fcu.topics import Bus, ManualControl
@@ -84,13 +85,25 @@ def _recorded_flight():
     # The stream stops: the offboard failsafe.
     v.run_to(v.time_us + 3_000_000)
     assert v.fw.commander.failsafe == "offboard setpoints lost"
-    # The pilot's sticks (position mode), then return home, land, disarm.
+    # The pilot's sticks (position mode), a mission, then return home, land, disarm.
     for k in range(20):
         v.fw.set_manual(ManualControl(v.fw.time_us, 0.3 if k < 10 else 0.0, 0.0, 0.5, 0.1))
         v.run_to(v.time_us + 100_000)
         if k == 2:
             assert v.command(mavlink.MAV_CMD_DO_SET_MODE, 1, 3, 0) == 0
     assert v.fw.commander.mode.name == "POSCTL"
+    # A two-waypoint mission (relative altitudes: the second item is planned in flight, from home).
+    e = v.fw.bus.estimate
+    items = []
+    for seq, (n, east) in enumerate(((5.0, 0.0), (5.0, 5.0))):
+        lat, lon, _ = v.fw.frame.to_global(e, (n, east, 0.0))
+        items.append(MissionItem(seq, 6, 16, 0.0, 1.0, 0.0, math.nan, int(lat * 1e7), int(lon * 1e7), 6.0))
+    v.fw.mission.replace(items)
+    assert v.command(mavlink.MAV_CMD_MISSION_START) == 0
+    end = v.time_us + 60_000_000
+    while v.fw.mission.state != 5 and v.time_us < end:  # MISSION_STATE_COMPLETE
+        v.run_to(v.time_us + 500_000)
+    assert v.fw.mission.state == 5
     assert v.command(mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH) == 0
     end = v.time_us + 120_000_000
     while v.fw.commander.armed and v.time_us < end:

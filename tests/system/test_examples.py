@@ -42,6 +42,9 @@ CASES = {
                                      "stopped", "landed and disarmed"]),
     "telemetry": (4.0, 60, ["connect-to-armable", "position:", "home:", "battery:", "gps:", "landed state:"]),
     "params": (4.0, 60, ["reads back 7.5", "reads back 2", "out-of-range set refused", "still 7.5", "restored"]),
+    "geofence": (8.0, 150, ["geofence uploaded and read back", "vehicle says: Geofence breached", "Hold",
+                            "returned, landed and disarmed", "geofence cleared"]),
+    "rally": (8.0, 150, ["rally point uploaded and read back", "45 m out; returning", "from the rally point"]),
 }
 
 

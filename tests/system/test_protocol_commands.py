@@ -110,7 +110,8 @@ def test_message_requests_intervals_and_services(vehicle_factory):
                 m.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED,
                 m.MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET):
         assert av.capabilities & cap, cap
-    assert not av.capabilities & (m.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE | m.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY)
+    assert av.capabilities & m.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
+    assert av.capabilities & m.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
     link.mav.command_long_send(link.target, 1, m.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES, 0, 1, 0, 0, 0, 0, 0, 0)
     link.expect("AUTOPILOT_VERSION")
     assert link.request(12345, "none")[0].result == UNSUPPORTED

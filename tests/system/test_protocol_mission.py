@@ -2,7 +2,7 @@
 
 Lost items (the vehicle re-requests), duplicated and unrequested items, a restart by a
 new MISSION_COUNT, a timed-out upload, out-of-order download requests, bad items (the
-matching MISSION_ACK error, the stored mission unchanged), fence / rally types, set
+matching MISSION_ACK error, the stored mission unchanged), fence / rally lists beside it, set
 current, a lost final ACK, and messages addressed to another system (ignored).
 """
 
@@ -163,7 +163,8 @@ def test_clear_set_current_fence_rally_lost_ack(vehicle_factory):
     assert link.command(m.MAV_CMD_DO_SET_MISSION_CURRENT, 1).result == m.MAV_RESULT_ACCEPTED
     link.expect("MISSION_CURRENT", cond=lambda c: c.seq == 1)
     assert link.command(m.MAV_CMD_DO_SET_MISSION_CURRENT, 7).result == m.MAV_RESULT_DENIED
-    # Fence and rally: empty lists, empty uploads accepted, real ones refused, clears accepted.
+    # Fence and rally: their own lists; empty at first, an empty upload and a clear are accepted, and a
+    # mission item sent as a fence or rally item is refused (the item asked for is of the list's type).
     for mt in (m.MAV_MISSION_TYPE_FENCE, m.MAV_MISSION_TYPE_RALLY):
         link.mav.mission_request_list_send(link.target, 1, mt)
         c = link.expect("MISSION_COUNT", cond=lambda c, t=mt: c.mission_type == t)
@@ -171,10 +172,13 @@ def test_clear_set_current_fence_rally_lost_ack(vehicle_factory):
         link.mav.mission_count_send(link.target, 1, 0, mt)
         assert link.expect("MISSION_ACK", cond=lambda a, t=mt: a.mission_type == t).type == m.MAV_MISSION_ACCEPTED
         link.mav.mission_count_send(link.target, 1, 3, mt)
+        req = link.expect("MISSION_REQUEST_INT", cond=lambda r, t=mt: r.mission_type == t)
+        link.mav.mission_item_int_send(link.target, 1, req.seq, 6, 16, 0, 1, 0, 0, 0, float("nan"),
+                                       int(LAT * 1e7), int(LON * 1e7), 15.0, mt)
         assert link.expect("MISSION_ACK", cond=lambda a, t=mt: a.mission_type == t).type == m.MAV_MISSION_UNSUPPORTED
         link.mav.mission_clear_all_send(link.target, 1, mt)
         assert link.expect("MISSION_ACK", cond=lambda a, t=mt: a.mission_type == t).type == m.MAV_MISSION_ACCEPTED
-    link.text("not supported by this vehicle")
+    link.text("is not a fence item")
     assert _same(link.download(), items), "fence / rally traffic touched the mission"
     # Clear.
     link.mav.mission_clear_all_send(link.target, 1, 0)

@@ -13,6 +13,7 @@ CONTROL = (m.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL | m.MAV_SYS_STATUS_SENSO
            | m.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL | m.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS)
 AHRS, BATTERY, PREARM = m.MAV_SYS_STATUS_AHRS, m.MAV_SYS_STATUS_SENSOR_BATTERY, m.MAV_SYS_STATUS_PREARM_CHECK
 PRESENT = GYRO | ACCEL | MAG | BARO | GPS | CONTROL | AHRS | BATTERY | PREARM
+GEOFENCE = m.MAV_SYS_STATUS_GEOFENCE
 # The commander's health bits (fcu/commander/health.py) -> MAV_SYS_STATUS_SENSOR.
 _BITS = ((health.GYRO, GYRO), (health.ACCEL, ACCEL), (health.MAG, MAG), (health.BARO, BARO), (health.GPS, GPS),
          (health.AHRS, AHRS), (health.BATTERY, BATTERY))
@@ -31,7 +32,14 @@ def sensors_health(vs) -> int:
 def build(v):
     b = v.bus.battery
     volt = int(b.voltage_v * 1000) if b.valid else 65535
+    present = enabled = PRESENT
+    healthy = sensors_health(v.bus.vehicle_status)
+    gf = v.bus.geofence_status
+    if gf.configured:  # MAV_SYS_STATUS_GEOFENCE: set up; enforced while GF_ACTION is set; healthy unless breached
+        present |= GEOFENCE
+        enabled |= GEOFENCE if gf.action != 0 else 0
+        healthy |= GEOFENCE if not gf.breached else 0
     return m.MAVLink_sys_status_message(
-        PRESENT, PRESENT, sensors_health(v.bus.vehicle_status), min(1000, int(10 * v.load_pct())), min(volt, 65535),
+        present, enabled, healthy, min(1000, int(10 * v.load_pct())), min(volt, 65535),
         int(b.current_a * 100) if b.valid else -1, int(round(b.remaining * 100)) if b.valid else -1,
         0, 0, 0, 0, 0, 0)

@@ -5,7 +5,11 @@ from ..registry import INT32, REAL32, define
 define("MIS_TAKEOFF_ALT", REAL32, 2.5, 0.0, 1000.0, "m", "Takeoff altitude above home (MAV_CMD_NAV_TAKEOFF without altitude)")
 define("NAV_ACC_RAD", REAL32, 2.0, 0.05, 200.0, "m",
        "Default acceptance radius of a waypoint (PX4 default 10 m for all vehicles; 2 m suits a multicopter)")
-define("RTL_RETURN_ALT", REAL32, 30.0, 0.0, 150.0, "m", "Return mode: altitude above home to fly back at (PX4 default 60 m)")
+define("RTL_RETURN_ALT", REAL32, 30.0, 0.0, 150.0, "m",
+       "Return mode: altitude above the destination to fly back at (PX4 default 60 m)")
+define("RTL_TYPE", INT32, 0, 0, 3, "", "Return mode destination (direct path in every case)",
+       values=((0, "Closest of home and rally points"), (1, "Closest rally point or mission landing, else home"),
+               (2, "Mission landing, else home"), (3, "Closest of home, mission landing and rally points")))
 define("MPC_XY_CRUISE", REAL32, 5.0, 0.5, 20.0, "m/s", "Horizontal cruise speed in auto modes")
 define("MPC_Z_V_AUTO_UP", REAL32, 3.0, 0.5, 8.0, "m/s", "Climb speed in auto modes")
 define("MPC_Z_V_AUTO_DN", REAL32, 1.5, 0.5, 4.0, "m/s", "Descent speed in auto modes")

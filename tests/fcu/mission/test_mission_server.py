@@ -160,14 +160,13 @@ def test_download_random_access_float_items_and_types():
     assert one(ep, "MISSION_ACK").type == m.MAV_MISSION_INVALID_SEQUENCE
     srv.handle(ep, from_(m.MAVLink_mission_ack_message(1, 1, 0, 0)), 0.0)
     assert srv.stats["downloads"] == 1
-    for mt in (1, 2):
+    for mt in (1, 2):  # a vehicle without fence / rally stores refuses those lists honestly
         srv.handle(ep, from_(m.MAVLink_mission_request_list_message(1, 1, mt)), 0.0)
-        c = one(ep, "MISSION_COUNT")
-        assert (c.count, c.mission_type) == (0, mt)
+        assert one(ep, "MISSION_ACK").type == m.MAV_MISSION_UNSUPPORTED
         srv.handle(ep, from_(m.MAVLink_mission_count_message(1, 1, 2, mt)), 0.0)
         assert one(ep, "MISSION_ACK").type == m.MAV_MISSION_UNSUPPORTED
         srv.handle(ep, from_(m.MAVLink_mission_clear_all_message(1, 1, mt)), 0.0)
-        assert one(ep, "MISSION_ACK").type == 0
+        assert one(ep, "MISSION_ACK").type == m.MAV_MISSION_UNSUPPORTED
     srv.handle(ep, from_(m.MAVLink_mission_request_list_message(1, 1, 7)), 0.0)
     assert one(ep, "MISSION_ACK").type == m.MAV_MISSION_UNSUPPORTED
 

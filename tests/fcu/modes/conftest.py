@@ -5,6 +5,8 @@ import dataclasses
 import pytest
 
 from fcuemu.fcu.estimator.geo import LocalFrame
+from fcuemu.fcu.mission.fence import FenceStore
+from fcuemu.fcu.mission.rally import RallyStore
 from fcuemu.fcu.mission.store import MissionStore
 from fcuemu.fcu.modes.context import CruiseSpeed, ModeContext
 from fcuemu.fcu.params import ParamRegistry
@@ -20,9 +22,10 @@ class Ctx:
         self.bus = Bus()
         self.params = ParamRegistry()
         self.mission = MissionStore()
+        self.rally = RallyStore()
         self.events = []
         self.ctx = ModeContext(self.bus, self.params, self.mission, LocalFrame(), CruiseSpeed(self.params),
-                               lambda sev, text: self.events.append(text))
+                               lambda sev, text: self.events.append(text), FenceStore(), self.rally)
         self.place((0.0, 0.0, 0.0))
         self.bus.home = Home(True, HOME[0], HOME[1], HOME[2], (0.0, 0.0, 0.0), 0.0, 1)
 
