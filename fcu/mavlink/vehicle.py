@@ -98,10 +98,14 @@ class VehicleInterface:
         self.telemetry.send_heartbeats()
 
     def wall_tick(self, now: float) -> None:
-        """Wall-clock duties: at least 1 Hz heartbeats (a paused vehicle stays connected)."""
+        """Wall-clock duties: at least 1 Hz heartbeats (a paused vehicle stays connected).
+
+        Not on an emulated link: its radio lives in vehicle time (a frame leaves only as vehicle
+        time advances), and a wall-clock frame there would make what the link delivers depend on
+        how fast the machine ran, not only on the seed."""
         hb = None
         for ls in self.links:
-            if now - ls.last_heartbeat_wall >= WALL_HEARTBEAT_S:
+            if ls.emu is None and now - ls.last_heartbeat_wall >= WALL_HEARTBEAT_S:
                 if hb is None:
                     hb = self.telemetry.heartbeat()
                 ls.ep.send(hb)
