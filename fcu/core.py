@@ -152,6 +152,8 @@ class Firmware:
         if b is not None:
             bus.battery = self.battery_est.update(replace(b, time_us=t_us))
             self._battery_pending = None
+        vs = bus.vehicle_status
+        self.estimator.in_air = vs.armed and not vs.landed
         est = self.estimator.update_imu(s)
         if self.use_truth and bus.truth is not None:
             est = self._truth_estimate(est)

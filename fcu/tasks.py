@@ -36,7 +36,7 @@ class TaskSpec:
 
 
 TASKS: tuple[TaskSpec, ...] = (
-    TaskSpec("estimator", CONTROL_HZ, 60, ("sensor",), ("estimate", "gps", "battery"), CORE,
+    TaskSpec("estimator", CONTROL_HZ, 60, ("sensor", "vehicle_status"), ("estimate", "gps", "battery"), CORE,
              doc="attitude and position estimate from IMU, mag, baro and GPS; the battery's state",
              debug_inputs=("truth",)),
     TaskSpec("estimator_status", SLOW_HZ, 40, (), ("estimator_status",), CORE,

@@ -171,6 +171,7 @@ class VehicleStatus:
     terminated: bool = False
     prearm_ok: bool = False
     health: int = 0               # MAV_SYS_STATUS_SENSOR bits of what is healthy
+    failure_flags: int = 0        # the failure detector's bits (PX4 failure_detector_status: roll 1, pitch 2)
 
 
 @dataclass(frozen=True, slots=True)

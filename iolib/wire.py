@@ -8,7 +8,8 @@ PX4's simulator_mavlink fix the simulator interface for both of its ends). Two k
   component id, MAVLink 2 signing's epoch.
 - fcuemu's own MAVLink additions, in the MAV_CMD_USER range (which no autopilot interprets):
   time control and disturbances (relayed by the fcu to the sim), link control (the fcu's
-  emulated radios), and the fault ids those commands carry.
+  emulated radios), the fault ids those commands carry, and which MAV_CMD_INJECT_FAILURE
+  pairs the sim models and which the fcu applies itself.
 """
 
 from __future__ import annotations
@@ -34,6 +35,29 @@ DISTURB_FAULT = 2        # param2 = a FAULT_IDS key, param3 = the fault's value
 FAULT_IDS = {1: "motor1_efficiency", 2: "motor2_efficiency", 3: "motor3_efficiency", 4: "motor4_efficiency",
              10: "gps_lost", 11: "mag_lost", 12: "baro_lost"}
 FAULTS = {name: fid for fid, name in FAULT_IDS.items()}
+
+# Failure injection (MAV_CMD_INJECT_FAILURE, relayed by the fcu): param2 = FAILURE_UNIT, param3 =
+# FAILURE_TYPE (MAVLink's numbers), param4 = instance (0 = all). The final COMMAND_ACK says whether the
+# sim applied it (ACCEPTED), has no such instance (DENIED) or does not model the pair (UNSUPPORTED).
+DISTURB_FAILURE = 3
+# MAVLink's FAILURE_UNIT / FAILURE_TYPE numbers (common.xml), as the commands carry them.
+FAILURE_UNITS = {"gyro": 0, "accel": 1, "mag": 2, "baro": 3, "gps": 4, "optical_flow": 5, "vio": 6,
+                 "distance_sensor": 7, "airspeed": 8, "battery": 100, "motor": 101, "servo": 102,
+                 "avoidance": 103, "rc_signal": 104, "mavlink_signal": 105}
+FAILURE_TYPES = {"ok": 0, "off": 1, "stuck": 2, "garbage": 3, "wrong": 4, "slow": 5, "delayed": 6,
+                 "intermittent": 7}
+# The (unit, type) pairs the sim applies in its models (FAILURE_TYPE_OK clears any of them) ...
+SIM_FAILURES = frozenset((FAILURE_UNITS[u], FAILURE_TYPES[t]) for u, t in (
+    ("gyro", "off"), ("gyro", "stuck"), ("gyro", "garbage"),
+    ("accel", "off"), ("accel", "stuck"), ("accel", "garbage"),
+    ("mag", "off"), ("mag", "stuck"), ("mag", "garbage"),
+    ("baro", "off"), ("baro", "stuck"), ("baro", "garbage"),
+    ("gps", "off"),
+    ("battery", "off"), ("battery", "wrong"),
+    ("motor", "off"), ("motor", "stuck"), ("motor", "wrong")))
+# ... and the pairs the fcu applies on its own links.
+FCU_FAILURES = frozenset({(FAILURE_UNITS["rc_signal"], FAILURE_TYPES["off"]),
+                          (FAILURE_UNITS["mavlink_signal"], FAILURE_TYPES["off"])})
 
 SIM_COMMANDS = (SIM_CONTROL_CMD, SIM_DISTURB_CMD)  # what the fcu relays to the sim
 

@@ -10,6 +10,7 @@ maximum power (negative discriminant) V is held at E' / 2. Thrust does not depen
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import NamedTuple
 
 from .airframe import BatteryParams
@@ -56,10 +57,20 @@ class Battery:
 
     def __init__(self, params: BatteryParams, initial_soc: float = 1.0):
         self.params = params
+        self.nominal = params
+        self.failed_cells = 0
         self.capacity_mah = params.capacity_mah
         self.consumed_mah = (1.0 - min(1.0, max(0.0, initial_soc))) * params.capacity_mah
         self._initial_consumed = self.consumed_mah
         self.voltage_v, self.current_a = terminal(params, self.soc, 0.0)
+
+    def set_failed_cells(self, n: int) -> None:
+        """n cells short-circuited (failure battery wrong): the pack's voltage loses them, the
+        charge and internal resistance per remaining cell stay; 0 restores the pack."""
+        n = max(0, min(int(n), self.nominal.cells - 1))
+        self.failed_cells = n
+        self.params = replace(self.nominal, cells=self.nominal.cells - n,
+                              r_internal_ohm=self.nominal.r_internal_ohm * (self.nominal.cells - n) / self.nominal.cells)
 
     @property
     def soc(self) -> float:

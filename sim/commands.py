@@ -2,7 +2,9 @@
 
 Disturbances (scenarios): COMMAND_LONG `SIM_DISTURB_CMD` (iolib.wire, MAV_CMD_USER_2), param1 =
 1 wind (param2..4 = N, E, D m/s, param5 = gust std m/s) or 2 fault (param2 = FAULT_IDS key,
-param3 = value); acked at once.
+param3 = value) or 3 failure (param2 = FAILURE_UNIT, param3 = FAILURE_TYPE, param4 = instance, 0 = all;
+sim/faults.py: ACCEPTED, DENIED for an instance that does not exist, UNSUPPORTED for a pair not
+modelled); acked at once.
 
 Time control (PX4 has none; CI users miss it most): COMMAND_LONG `SIM_CONTROL_CMD`
 (iolib.wire, MAV_CMD_USER_1) on this link, relayed by the fcu from its clients:
@@ -20,8 +22,10 @@ import math
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from fcuemu.iolib.wire import (DISTURB_FAULT, DISTURB_WIND, FAULT_IDS, SIM_CONTROL_CMD, SIM_DISTURB_CMD, SIM_PAUSE,
+from fcuemu.iolib.wire import (DISTURB_FAILURE, DISTURB_FAULT, DISTURB_WIND, FAULT_IDS, SIM_CONTROL_CMD, SIM_DISTURB_CMD, SIM_PAUSE,
                                SIM_RUN, SIM_STEP)
+
+from .faults import FailureError
 
 
 class SimCommands:
@@ -43,6 +47,13 @@ class SimCommands:
                 return mavlink.MAV_RESULT_DENIED
             value = m.param3 if name.endswith("efficiency") else bool(m.param3 >= 0.5)
             self.plant.set_fault(name, value)
+            return mavlink.MAV_RESULT_ACCEPTED
+        if kind == DISTURB_FAILURE:
+            unit, ftype, instance = (-1 if math.isnan(v) else int(round(v)) for v in (m.param2, m.param3, m.param4))
+            try:
+                self.plant.set_failure(unit, instance, ftype)
+            except FailureError as e:
+                return mavlink.MAV_RESULT_UNSUPPORTED if e.unsupported else mavlink.MAV_RESULT_DENIED
             return mavlink.MAV_RESULT_ACCEPTED
         return mavlink.MAV_RESULT_DENIED
 

@@ -123,8 +123,8 @@ class SimLink(SimCommands):
         if self.truth_every and self.k % self.truth_every == 0:
             parts.append(self._truth_msg().pack(mav))
             mav.seq = (mav.seq + 1) & 0xFF
-        if self.k % self.battery_every == 0:
-            parts.append(mavlink.MAVLink_battery_status_message(*battery_fields(p.battery_reading())).pack(mav))
+        if self.k % self.battery_every == 0 and (b := p.battery_reading()) is not None:
+            parts.append(mavlink.MAVLink_battery_status_message(*battery_fields(b)).pack(mav))
             mav.seq = (mav.seq + 1) & 0xFF
         sensor = self._sensor_enc.pack(*hil_sensor_fields(p.sample_sensors()))
         if not self.t.datagram:

@@ -16,13 +16,15 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
+from fcuemu.iolib.wire import FAILURE_TYPES, FAILURE_UNITS
 from fcuemu.iolib.wire import FAULTS as WIRE_FAULTS
 
 from .airframe import Airframe
 from .battery import Battery, BatteryReading
 from .dynamics import (G0, N_STATE, P, PZ, Q, QW, QX, QY, QZ, R, VX, VY, VZ, W1, W2, W3, W4, Model,
                        rest_state, specific_force_frd, world_to_body)
-from .environment import ZURICH_MAG_NED_GAUSS, Wind, ground_contact
+from .environment import ZURICH_MAG_NED_GAUSS, Wind, ground_contact, isa_altitude_m
+from .faults import OFF, OK, STUCK, FailureError, SimFailures
 from .geodesy import LocalFrame
 from .integrator import make_rk4
 from .motors import clamp_speed_commands, commands_from_controls
@@ -33,9 +35,15 @@ from .sensors.imu import Imu
 from .sensors.mag import Mag
 from .sensors.readings import ACCEL_BITS, BARO_BITS, GYRO_BITS, MAG_BITS, GpsReading, SensorReading
 
-__all__ = ["Plant", "PlantConfig", "Truth", "BatteryReading", "SensorReading", "GpsReading", "FAULTS"]
+__all__ = ["Plant", "PlantConfig", "Truth", "BatteryReading", "SensorReading", "GpsReading", "FAULTS",
+           "FailureError"]
 
 FAULTS = tuple(WIRE_FAULTS)  # the faults the plant models, by the names the wire contract gives them
+_MOTOR_UNIT, _BATTERY_UNIT = FAILURE_UNITS["motor"], FAILURE_UNITS["battery"]
+_WRONG = FAILURE_TYPES["wrong"]
+_TYPE_NAMES = {v: k for k, v in FAILURE_TYPES.items()}
+_LOST_UNITS = {"gps_lost": (FAILURE_UNITS["gps"], "gps"), "mag_lost": (FAILURE_UNITS["mag"], "mag"),
+               "baro_lost": (FAILURE_UNITS["baro"], "baro")}
 
 
 @dataclass(frozen=True)
@@ -97,6 +105,8 @@ class Plant:
         self._ground = cfg.ground and af.effects.ground
         self._efficiency = [1.0, 1.0, 1.0, 1.0]
         self._torque = (0.0, 0.0, 0.0)
+        self._failures = SimFailures(cfg.seed, len(af.rotors))
+        self._last_reading = None
         self._build_model()
         self._wind = Wind(cfg.wind_ned_m_s, cfg.gust_std_m_s, cfg.gust_tau_s, NormalStream(cfg.seed, "wind"))
         self._imu = Imu(af.sensors.accel, af.sensors.gyro, cfg.seed, cfg.noise)
@@ -104,7 +114,6 @@ class Plant:
         self._baro = Baro(af.sensors.baro, cfg.seed, cfg.noise)
         self._gps = Gps(af.sensors.gps, self.frame, cfg.seed, cfg.noise, cfg.gps_fix_delay_s)
         self._battery = Battery(af.battery, cfg.initial_soc)
-        self._lost = {"gps_lost": False, "mag_lost": False, "baro_lost": False}
         self._w_cmd = (0.0, 0.0, 0.0, 0.0)
         self.time_us = 0
         self._x = rest_state(cfg.initial_pos_ned_m, cfg.initial_yaw_rad)
@@ -116,7 +125,9 @@ class Plant:
 
     # -- configuration -----------------------------------------------------
     def _build_model(self) -> None:
-        self.model = Model(self.airframe, self._g, tuple(self._efficiency), self._torque)
+        f = self._failures
+        eff = tuple(e * f.efficiency(i) for i, e in enumerate(self._efficiency))
+        self.model = Model(self.airframe, self._g, eff, self._torque)
         self._rk4 = make_rk4(self.model)
         self._dc = self.model.dc is not None
         self._kq = self.model.kq
@@ -147,9 +158,10 @@ class Plant:
 
     def set_fault(self, name: str, value) -> None:
         """motor<i>_efficiency: thrust and torque of PX4 motor i scaled by value in [0, 1];
-        gps_lost / mag_lost / baro_lost: the sensor stops producing samples while true."""
-        if name in self._lost:
-            self._lost[name] = bool(value)
+        gps_lost / mag_lost / baro_lost: the sensor stops producing samples while true
+        (the same as failure (gps|mag|baro, off))."""
+        if name in _LOST_UNITS:
+            self.set_failure(_LOST_UNITS[name][0], 0, OFF if value else OK)
             return
         if name.startswith("motor") and name.endswith("_efficiency") and name[5:-11].isdigit():
             i = int(name[5:-11])
@@ -160,6 +172,27 @@ class Plant:
                 return
             raise ValueError(f"fault {name}: motor 1..4 and efficiency in [0, 1] (got {value!r})")
         raise ValueError(f"unknown fault {name!r}; known: {', '.join(FAULTS)}")
+
+    def set_failure(self, unit: int, instance: int, ftype: int) -> str:
+        """MAV_CMD_INJECT_FAILURE's (unit, type) on instance (0 = all) in the part that fails
+        (sim/faults.py); returns what changed. FailureError (`.unsupported`) if it cannot be applied."""
+        f = self._failures
+        if ftype == STUCK and self._last_reading is None:
+            raise FailureError("no sensor sample yet to hold")
+        what = f.set(unit, ftype, instance, self._last_reading, self._x[W1:])
+        if unit == _MOTOR_UNIT:
+            self._build_model()
+        elif unit == _BATTERY_UNIT:
+            self._battery.set_failed_cells(1 if f.mode["battery"] == _WRONG else 0)
+        return what
+
+    @property
+    def failures(self) -> dict:
+        """The failures in force: unit name -> type name (motors as motor<i>)."""
+        f = self._failures
+        out = {k: _TYPE_NAMES[v] for k, v in f.mode.items() if v != OK}
+        out.update({f"motor{i + 1}": _TYPE_NAMES[v] for i, v in enumerate(f.motor) if v != OK})
+        return out
 
     def set_external_torque(self, torque_frd_nm) -> None:
         """A constant external torque on the body (FRD, N m): a disturbance such as a centre-of-gravity
@@ -182,7 +215,7 @@ class Plant:
     @property
     def faults(self) -> dict:
         out = {f"motor{i + 1}_efficiency": e for i, e in enumerate(self._efficiency)}
-        out.update(self._lost)
+        out.update({name: self._failures.mode[unit] == OFF for name, (_, unit) in _LOST_UNITS.items()})
         return out
 
     # -- inputs -------------------------------------------------------------
@@ -190,10 +223,14 @@ class Plant:
         """Normalised motor outputs u in [0, 1] (PX4 motor order) and the armed flag."""
         m = self.model
         self._w_cmd = commands_from_controls(controls, armed, m.omega_min_rad_s, m.omega_max_rad_s)
+        if self._failures.motors_active:
+            self._w_cmd = self._failures.motor_commands(self._w_cmd)
 
     def set_rotor_speed_command(self, w_rad_s) -> None:
         """Direct rotor speed commands (rad/s, clamped to [0, omega_max]); the motor lag still applies."""
         self._w_cmd = clamp_speed_commands(w_rad_s, self.model.omega_max_rad_s)
+        if self._failures.motors_active:
+            self._w_cmd = self._failures.motor_commands(self._w_cmd)
 
     @property
     def w_cmd(self) -> tuple:
@@ -267,18 +304,34 @@ class Plant:
         x = self._x
         accel, gyro = self._imu.sample(t, self._specific_force(), (x[P], x[Q], x[R]))
         bits = ACCEL_BITS | GYRO_BITS
-        if self._mag.schedule.due(t) and not self._lost["mag_lost"]:
-            self._mag_value = self._mag.sample(t, x[QW], x[QX], x[QY], x[QZ])
-            bits |= MAG_BITS
-        if self._baro.schedule.due(t) and not self._lost["baro_lost"]:
-            self._baro_value = self._baro.sample(t, self.config.home_alt_m - x[PZ])
-            bits |= BARO_BITS
+        f = self._failures
+        if not f.sensors_active:
+            if self._mag.schedule.due(t):
+                self._mag_value = self._mag.sample(t, x[QW], x[QX], x[QY], x[QZ])
+                bits |= MAG_BITS
+            if self._baro.schedule.due(t):
+                self._baro_value = self._baro.sample(t, self.config.home_alt_m - x[PZ])
+                bits |= BARO_BITS
+        else:  # sim/faults.py: what the failed sensors deliver
+            accel, gyro, lost = f.imu(accel, gyro, self._last_reading)
+            bits &= ~lost
+            if self._mag.schedule.due(t):
+                v = f.mag(self._mag.sample(t, x[QW], x[QX], x[QY], x[QZ]))
+                if v is not None:
+                    self._mag_value = v
+                    bits |= MAG_BITS
+            if self._baro.schedule.due(t):
+                v = f.baro(self._baro.sample(t, self.config.home_alt_m - x[PZ]), isa_altitude_m)
+                if v is not None:
+                    self._baro_value = v
+                    bits |= BARO_BITS
         p_hpa, alt, temp = self._baro_value
-        return SensorReading(t, accel, gyro, self._mag_value, p_hpa, alt, temp, bits)
+        r = self._last_reading = SensorReading(t, accel, gyro, self._mag_value, p_hpa, alt, temp, bits)
+        return r
 
     def sample_gps(self) -> GpsReading | None:
-        """A GPS fix when one is due at this time (default 10 Hz), else None; None while gps_lost."""
-        if not self._gps.schedule.due(self.time_us) or self._lost["gps_lost"]:
+        """A GPS fix when one is due at this time (default 10 Hz), else None; None while the GPS is off."""
+        if not self._gps.schedule.due(self.time_us) or self._failures.mode["gps"] == OFF:
             return None
         x = self._x
         return self._gps.sample(self.time_us, x[0:3], x[VX:VZ + 1])
@@ -290,5 +343,8 @@ class Plant:
                      (x[VX], x[VY], x[VZ]), lat, lon, alt, self._specific_force(), self.time_us,
                      self._on_ground)
 
-    def battery_reading(self) -> BatteryReading:
+    def battery_reading(self) -> BatteryReading | None:
+        """The power module's reading; None while it is off (failure battery off)."""
+        if self._failures.mode["battery"] == OFF:
+            return None
         return self._battery.reading()

@@ -136,8 +136,8 @@ class MilVehicle:
         g = p.sample_gps()
         if g is not None:
             fw.on_gps(gps_from_hil(self._hil_gps(*hil_gps_fields(g))))
-        if self.k % self.battery_every == 0:
-            fw.on_battery(battery_from_hil(self._battery(*battery_fields(p.battery_reading()))))
+        if self.k % self.battery_every == 0 and (b := p.battery_reading()) is not None:
+            fw.on_battery(battery_from_hil(self._battery(*battery_fields(b))))
         s = sensor_from_hil(self._hil_sensor(*hil_sensor_fields(p.sample_sensors())))
         fw.on_sensor(s)
         self.sched.run(s.time_us)

@@ -15,8 +15,10 @@ import math
 from ..modes import BOOT_MODE, HOLD, LAND, MODES, RTL, TAKEOFF
 from ..topics import Home, VehicleStatus
 from ..mission.fence import FenceStore
-from . import checks, health
+from . import checks, failure_detector, health
 from .failsafe import DISARM, TERMINATE, Failsafe
+from .failure_detector import FailureDetector
+from .sensor_faults import SensorFaults
 from .geofence import GeofenceMonitor
 from .land_detector import LandDetector
 from .result import OK, CommandResult, denied, rejected, UNSUPPORTED
@@ -43,6 +45,11 @@ class Commander:
         self.check_failures: list[str] = ["starting"]
         self.land_detector = LandDetector(self.params)
         self.failsafes = Failsafe(self)
+        self.sensor_faults = SensorFaults(self)
+        self.failure_detector = FailureDetector(self.params)
+        self.failure_flags = 0
+        self.takeoff_us = -1
+        self._fd_handled = False
         self.geofence = GeofenceMonitor(ctx.fence if ctx.fence is not None else FenceStore(), self.params, ctx.frame)
         self._fence_version = self.geofence.fence.version
         self.health = 0
@@ -77,7 +84,8 @@ class Commander:
             time_us=t_us, armed=self.armed, armed_since_us=self.armed_since_us, mode_name=m.name,
             custom_mode=m.custom_mode, auto=m.auto, manual_input=m.needs_manual, in_mission=m.needs_mission,
             landed=self.landed, landed_since_us=self.landed_since_us, landed_state=self.landed_state,
-            failsafe=self.failsafe, terminated=self.terminated, prearm_ok=self.prearm_ok, health=self.health)
+            failsafe=self.failsafe, terminated=self.terminated, prearm_ok=self.prearm_ok, health=self.health,
+            failure_flags=self.failure_flags)
 
     # -- arming -------------------------------------------------------------
     def request_arm(self, t_us: int, force: bool = False) -> CommandResult:
@@ -92,6 +100,7 @@ class Commander:
         self.armed = True
         self.armed_since_us = t_us
         self.took_off = False
+        self.takeoff_us = -1
         self.terminated = False
         self.failsafe = None
         self.failsafes.battery_level = 0
@@ -247,6 +256,7 @@ class Commander:
         self.landed = self.land_detector.update(t_us, self.armed, bus.estimate, bus.torque_setpoint.thrust_norm)
         if was_landed and not self.landed:
             self.took_off = True
+            self.takeoff_us = t_us
             self.event(6, "Takeoff detected")
         if not was_landed and self.landed:
             self.landed_since_us = t_us
@@ -275,6 +285,8 @@ class Commander:
                 self.event(6, "Ready for takeoff!")
         if self.armed or self.failsafe is None:
             self.failsafes.update(t_us)
+        self.sensor_faults.update(t_us)
+        self._failure_detector(t_us)
         if self.geofence.fence.version != self._fence_version:
             self._load_fence()
         if self.geofence.due(t_us):
@@ -284,6 +296,28 @@ class Commander:
                 self.failsafes.geofence_breach(t_us, status)
         self.health = health.flags(self, t_us)
         self._publish(t_us)
+
+    def _failure_detector(self, t_us: int) -> None:
+        """PX4's Commander on the failure detector's attitude bits: a lockdown right after takeoff
+        (COM_LKDOWN_TKO), later a flight termination unless CBRK_FLIGHTTERM disables it; always said."""
+        flags = self.failure_flags = self.failure_detector.update(t_us, self.bus.estimate, self.armed)
+        if not flags:
+            self._fd_handled = False if not self.armed else self._fd_handled
+            return
+        if self._fd_handled:
+            return
+        self._fd_handled = True
+        what = failure_detector.describe(flags)
+        tko = self.params["COM_LKDOWN_TKO"]
+        if self.takeoff_us >= 0 and self.took_off and t_us - self.takeoff_us < tko * 1e6:
+            self.event(0, f"Critical failure detected: lockdown ({what})")
+            self.trigger_failsafe(f"attitude failure ({what}), lockdown", TERMINATE, t_us)
+        elif failure_detector.flight_termination_enabled(self.params):
+            self.event(0, f"Critical failure detected: terminate flight ({what})")
+            self.trigger_failsafe(f"attitude failure ({what})", TERMINATE, t_us)
+        else:
+            self.event(0, f"Critical failure detected: {what} beyond FD_FAIL_R / FD_FAIL_P "
+                          "(flight termination disabled by CBRK_FLIGHTTERM)")
 
     def _load_fence(self) -> None:
         """A new fence: keep only the shapes PX4 would keep, those that hold home and, while flying with

@@ -10,6 +10,9 @@ cleared for modes that need what was lost.
 from __future__ import annotations
 
 from ..modes import HOLD, LAND, RTL
+from ..modes.posctl import Altctl
+
+ALTCTL = Altctl.name
 
 # Action names -> the mode they select (None: no mode change).
 RETURN = RTL
@@ -61,7 +64,10 @@ class Failsafe:
             if self.position_lost_since is None:
                 self.position_lost_since = t_us
             elif t_us - self.position_lost_since >= p["COM_POS_FS_DELAY"] * 1e6:
-                c.trigger_failsafe("position estimate lost", LAND, t_us)
+                # PX4: in position control COM_POSCTL_NAVL picks altitude control (the pilot flies on)
+                # or a landing; the autonomous modes descend (Land needs no position).
+                manual = c.mode.needs_manual and p["COM_POSCTL_NAVL"] == 0 and c.manual_fresh(t_us)
+                c.trigger_failsafe("position estimate lost", ALTCTL if manual else LAND, t_us)
         else:
             self.position_lost_since = None
         self._battery(t_us, airborne)

@@ -14,17 +14,25 @@ from __future__ import annotations
 from dataclasses import dataclass
 from math import asin, atan2
 
-from fcuemu.fcu.topics import BARO_BITS, MAG_BITS, RESET_BIT, Estimate, GpsSample, SensorSample, Vec3
+from fcuemu.fcu.topics import (ACCEL_BITS, BARO_BITS, GYRO_BITS, MAG_BITS, RESET_BIT, Estimate, GpsSample,
+                               SensorSample, Vec3)
 
 from .attitude import G, AttitudeFilter
 from .config import EstimatorConfig
 from .position import BARO_TIMEOUT_S, GPS_TIMEOUT_S, PositionFilter, stale
+from .validator import Validator
 
 MAX_DT_S = 0.05        # longest IMU interval integrated (a longer gap is clamped)
 MAX_DT_US = int(MAX_DT_S * 1e6)
 MAG_TIMEOUT_S = 0.5
 MAG_DT_MAX_S = 0.1
 PREFIX = "estimator: "
+IMU_TIMEOUT_S = 0.05
+IMU_BITS = ACCEL_BITS | GYRO_BITS
+# Sensor validation (validator.py): stuck after this many identical samples in the air (0.4 s of IMU,
+# 0.5 s of magnetometer, 1 s of barometer); garbage: a jump no flight makes in one sample period.
+IMU_STUCK_N, MAG_STUCK_N, BARO_STUCK_N = 100, 50, 50
+GYRO_JUMP_RAD_S, ACCEL_JUMP_M_S2, MAG_JUMP_GAUSS, BARO_JUMP_M = 5.0, 30.0, 0.5, 20.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -43,6 +51,9 @@ class EstimatorStatus:
     mag_ok: bool = False
     baro_ok: bool = False
     dead_reckoning: bool = False
+    gyro_ok: bool = False
+    accel_ok: bool = False
+    sensor_faults: tuple[str, ...] = ()  # e.g. ("gyro stuck", "magnetometer no data"), for the commander
     gyro_bias_frd_rad_s: Vec3 = (0.0, 0.0, 0.0)
     eph_m: float = 99.0
     epv_m: float = 99.0
@@ -55,6 +66,12 @@ class Estimator:
         self._pos = PositionFilter(self.config)
         self.resets = 0
         self.bad_imu_samples = 0
+        self.in_air = False  # set by the firmware from the vehicle status (the stuck checks run in the air)
+        self._v_gyro = Validator("gyro", IMU_TIMEOUT_S, IMU_STUCK_N, GYRO_JUMP_RAD_S)
+        self._v_accel = Validator("accel", IMU_TIMEOUT_S, IMU_STUCK_N, ACCEL_JUMP_M_S2)
+        self._v_mag = Validator("magnetometer", MAG_TIMEOUT_S, MAG_STUCK_N, MAG_JUMP_GAUSS, (0.05, 1.5))
+        self._v_baro = Validator("barometer", BARO_TIMEOUT_S, BARO_STUCK_N, BARO_JUMP_M)
+        self._t_clock_us: int | None = None
         self._reset()
 
     def set_config(self, config: EstimatorConfig) -> None:
@@ -92,12 +109,21 @@ class Estimator:
             t_prev = None
         att = self._att
         pos = self._pos
+        self._t_clock_us = t
+        if fu & IMU_BITS != IMU_BITS:  # no new IMU data: nothing to integrate
+            return self.estimate
         ax, ay, az = s.accel_frd_m_s2
         gx, gy, gz = s.gyro_frd_rad_s
+        in_air = self.in_air
+        good = self._v_gyro.put(t, s.gyro_frd_rad_s, in_air) & self._v_accel.put(t, s.accel_frd_m_s2, in_air)
         finite = ax + ay + az + gx + gy + gz
-        if finite - finite != 0.0:  # NaN or inf: a corrupt sample is skipped, not integrated
+        if finite - finite != 0.0 or not good:  # corrupt or failed: skipped, not integrated
             self.bad_imu_samples += 1
             return self.estimate
+        if fu & MAG_BITS and not self._v_mag.put(t, s.mag_frd_gauss, in_air):
+            fu &= ~MAG_BITS
+        if fu & BARO_BITS and not self._v_baro.put(t, (s.baro_alt_m,), in_air):
+            fu &= ~BARO_BITS
         self._t_us = t
         if t_prev is None:  # first sample: fast start
             mag = s.mag_frd_gauss if fu & MAG_BITS else None
@@ -160,19 +186,27 @@ class Estimator:
         if t is None:
             return EstimatorStatus(0, False, False, False, False, False, PREFIX + "no IMU data",
                                    (PREFIX + "no IMU data",))
-        reasons = []
-        attitude_ok = not att.aligning
-        if not attitude_ok:
+        t = max(t, self._t_clock_us)
+        faults = tuple(f"{v.name} {st}" for v in (self._v_gyro, self._v_accel, self._v_mag, self._v_baro)
+                       if (st := v.state(t)))
+        gyro_ok, accel_ok = not self._v_gyro.state(t), not self._v_accel.state(t)
+        reasons = [f for f in faults if f.startswith(("gyro", "accel"))]
+        attitude_ok = not att.aligning and gyro_ok and accel_ok
+        if att.aligning:
             reasons.append(f"aligning attitude ({att.align_left_s:.1f} s left)")
-        mag_ok = self._t_mag_us is not None and not stale(t, self._t_mag_us, MAG_TIMEOUT_S)
+        mag_ok = self._t_mag_us is not None and not stale(t, self._t_mag_us, MAG_TIMEOUT_S) and not self._v_mag.fault
         if self._t_mag_us is None:
             reasons.append("no magnetometer data")
+        elif self._v_mag.fault:
+            reasons.append(f"magnetometer {self._v_mag.fault}")
         elif not mag_ok:
             reasons.append(f"magnetometer stale (no data for {(t - self._t_mag_us) * 1e-6:.1f} s)")
         heading_ok = attitude_ok and att.yaw_initialised and mag_ok
-        baro_ok = pos.t_baro_us is not None and not stale(t, pos.t_baro_us, BARO_TIMEOUT_S)
+        baro_ok = pos.t_baro_us is not None and not stale(t, pos.t_baro_us, BARO_TIMEOUT_S) and not self._v_baro.fault
         if pos.t_baro_us is None:
             reasons.append("no barometer data")
+        elif self._v_baro.fault:
+            reasons.append(f"barometer {self._v_baro.fault}")
         elif not baro_ok:
             reasons.append(f"barometer stale (no data for {(t - pos.t_baro_us) * 1e-6:.1f} s)")
         local_ok = t <= pos.valid_until_us
@@ -201,5 +235,5 @@ class Estimator:
         reasons = tuple(PREFIX + r for r in reasons)
         return EstimatorStatus(
             t, attitude_ok, heading_ok, local_ok, global_ok, converged,
-            reasons[0] if reasons else "", reasons, gps_ok, mag_ok, baro_ok, dead,
+            reasons[0] if reasons else "", reasons, gps_ok, mag_ok, baro_ok, dead, gyro_ok, accel_ok, faults,
             (att.bx, att.by, att.bz), pos.eph, pos.epv)

@@ -25,6 +25,8 @@ def system_status(bus) -> int:
         return m.MAV_STATE_FLIGHT_TERMINATION
     if bus.sensor is None or bus.estimator_status is None:
         return m.MAV_STATE_BOOT
+    if vs.armed and vs.failure_flags:  # the failure detector: the vehicle is tipping over
+        return m.MAV_STATE_EMERGENCY
     if vs.failsafe:
         return m.MAV_STATE_CRITICAL
     return m.MAV_STATE_ACTIVE if vs.armed else m.MAV_STATE_STANDBY

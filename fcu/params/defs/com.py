@@ -22,3 +22,15 @@ define("LNDMC_XY_VEL_MAX", REAL32, 1.5, 0.1, 10.0, "m/s", "Land detector: max ho
 define("LNDMC_ROT_MAX", REAL32, 20.0, 1.0, 180.0, "deg/s", "Land detector: max rotation rate")
 define("LNDMC_TRIG_TIME", REAL32, 1.0, 0.1, 10.0, "s", "Land detector: time the conditions must hold")
 define("MAV_SYS_ID", INT32, 1, 1, 250, "", "MAVLink system id (set by --instance / --sysid)")
+define("COM_POSCTL_NAVL", INT32, 0, 0, 1, "", "Position control navigation loss response (POSCTL without position)",
+       values=((0, "Altitude / Manual"), (1, "Land / Descend")))
+define("COM_LKDOWN_TKO", REAL32, 3.0, -1.0, 5.0, "s",
+       "Timeout after takeoff in which an attitude failure locks the motors down")
+define("CBRK_FLIGHTTERM", INT32, 121212, 0, 121212, "",
+       "Circuit breaker for flight termination by the failure detector (121212: disabled, PX4's default)")
+define("SYS_FAILURE_EN", INT32, 0, 0, 1, "", "Enable failure injection (MAV_CMD_INJECT_FAILURE)",
+       values=((0, "Disabled"), (1, "Enabled")))
+define("FD_FAIL_R", INT32, 60, 60, 180, "deg", "Failure detector: maximum roll before an attitude failure")
+define("FD_FAIL_P", INT32, 60, 60, 180, "deg", "Failure detector: maximum pitch before an attitude failure")
+define("FD_FAIL_R_TTRI", REAL32, 0.3, 0.02, 5.0, "s", "Failure detector: roll failure trigger time")
+define("FD_FAIL_P_TTRI", REAL32, 0.3, 0.02, 5.0, "s", "Failure detector: pitch failure trigger time")
