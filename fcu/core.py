@@ -18,7 +18,7 @@ Frames and units as everywhere: NED / FRD, SI, quaternions w-first.
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+from dataclasses import dataclass, field, replace
 
 from .battery import BatteryEstimator
 from .commander.commander import Commander
@@ -42,6 +42,14 @@ _ZERO3 = (0.0, 0.0, 0.0)
 _NO_TORQUE = TorqueThrustSetpoint()
 
 
+@dataclass
+class LinkFailures:
+    """Failures injected into the firmware's own inputs (fcu/mavlink/failure.py); plain attributes."""
+
+    rc_signal_lost: bool = False      # the RC receiver hears nothing: MANUAL_CONTROL is ignored
+    mavlink_lost: set = field(default_factory=set)  # ground links (0-based) that carry no signal
+
+
 class Firmware:
     LOG_COLUMNS = ["t_us", "x", "y", "z", "vx", "vy", "vz", "qw", "qx", "qy", "qz", "p", "q", "r",
                    "sp_x", "sp_y", "sp_z", "sp_vx", "sp_vy", "sp_vz", "sp_yaw",
@@ -55,6 +63,7 @@ class Firmware:
         self.time_us = 0
         self.bus = bus if bus is not None else Bus()
         self.events: list[StatusEvent] = []
+        self.link_failures = LinkFailures()
         self._gps_pending = None
         self._battery_pending = None
         self.estimator = Estimator(EstimatorConfig.from_params(params))
@@ -104,6 +113,8 @@ class Firmware:
         self.bus.truth = m
 
     def set_manual(self, mc) -> None:
+        if self.link_failures.rc_signal_lost:  # (failure rc_signal off) the receiver hears nothing
+            return
         self.bus.manual_control = mc
 
     def put_offboard(self, setpoint) -> None:

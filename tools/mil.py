@@ -24,13 +24,14 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from fcuemu.fcu.core import Firmware
 from fcuemu.fcu.mavlink import commands as fcu_commands
+from fcuemu.fcu.mavlink import failure as fcu_failure
 from fcuemu.fcu.mavlink.hil import battery_from_hil, gps_from_hil, sensor_from_hil
 from fcuemu.fcu.params import ParamRegistry
 from fcuemu.fcu.scheduler import Scheduler
 from fcuemu.fcu.tasks import CORE, add_tasks
 from fcuemu.sim.airframe import Airframe, load_airframe
 from fcuemu.sim.hilwire import STATE_LOG_COLUMNS, battery_fields, hil_gps_fields, hil_sensor_fields
-from fcuemu.sim.plant import Plant, PlantConfig
+from fcuemu.sim.plant import FailureError, Plant, PlantConfig
 
 from .airframes import fcu_defaults
 from .vehicle_spec import DEFAULT_HOME
@@ -173,10 +174,28 @@ class MilVehicle:
         else:
             c = _Command(kind="COMMAND_INT", command=command, frame=int_frame, param1=ps[0], param2=ps[1],
                          param3=ps[2], param4=ps[3], x=int(params[4]), y=int(params[5]), z=ps[6])
+        if command == mavlink.MAV_CMD_INJECT_FAILURE:
+            return self._inject_failure(c)
         handler = fcu_commands.HANDLERS.get(command)
         if handler is None:
             return mavlink.MAV_RESULT_UNSUPPORTED
         return handler(self.fw, c, self.fw.time_us).code
+
+    def _inject_failure(self, c) -> int:
+        """MAV_CMD_INJECT_FAILURE as the fcu process decides it (fcu/mavlink/failure.py), the part the
+        simulator applies given to the plant here; no ground links in MIL."""
+        d = fcu_failure.decide(self.fw, c, 0)
+        code = d.result.code
+        if d.sim is not None:
+            unit, ftype, instance = d.sim
+            try:
+                self.plant.set_failure(unit, instance, ftype)
+            except FailureError as e:
+                code = mavlink.MAV_RESULT_UNSUPPORTED if e.unsupported else mavlink.MAV_RESULT_DENIED
+        elif code != mavlink.MAV_RESULT_ACCEPTED and d.result.reason:
+            self.fw.event(2 if code == mavlink.MAV_RESULT_DENIED else 4, d.result.reason)
+        fcu_failure.announce(self.fw, d, code)
+        return code
 
     def set_param(self, name: str, value) -> None:
         self.params.set(name, value)

@@ -110,20 +110,25 @@ class Estimator:
         att = self._att
         pos = self._pos
         self._t_clock_us = t
-        if fu & IMU_BITS != IMU_BITS:  # no new IMU data: nothing to integrate
-            return self.estimate
-        ax, ay, az = s.accel_frd_m_s2
-        gx, gy, gz = s.gyro_frd_rad_s
         in_air = self.in_air
-        good = self._v_gyro.put(t, s.gyro_frd_rad_s, in_air) & self._v_accel.put(t, s.accel_frd_m_s2, in_air)
-        finite = ax + ay + az + gx + gy + gz
-        if finite - finite != 0.0 or not good:  # corrupt or failed: skipped, not integrated
-            self.bad_imu_samples += 1
-            return self.estimate
+        # validation (validator.py): each sensor by its own new samples; a failed one is not used
+        good = fu & IMU_BITS == IMU_BITS
+        if fu & GYRO_BITS:
+            good &= self._v_gyro.put(t, s.gyro_frd_rad_s, in_air)
+        if fu & ACCEL_BITS:
+            good &= self._v_accel.put(t, s.accel_frd_m_s2, in_air)
         if fu & MAG_BITS and not self._v_mag.put(t, s.mag_frd_gauss, in_air):
             fu &= ~MAG_BITS
         if fu & BARO_BITS and not self._v_baro.put(t, (s.baro_alt_m,), in_air):
             fu &= ~BARO_BITS
+        if not good:  # no new IMU data, or a failed IMU: nothing to integrate
+            return self.estimate
+        ax, ay, az = s.accel_frd_m_s2
+        gx, gy, gz = s.gyro_frd_rad_s
+        finite = ax + ay + az + gx + gy + gz
+        if finite - finite != 0.0:  # NaN or inf: a corrupt sample is skipped, not integrated
+            self.bad_imu_samples += 1
+            return self.estimate
         self._t_us = t
         if t_prev is None:  # first sample: fast start
             mag = s.mag_frd_gauss if fu & MAG_BITS else None

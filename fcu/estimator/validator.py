@@ -47,7 +47,8 @@ class Validator:
         implausible = False
         if last is not None:
             if v == last:
-                self.equal = self.equal + 1 if in_air else 0
+                if in_air:  # (on the ground the count waits: a noise-free bench repeats itself)
+                    self.equal += 1
             else:
                 self.equal = 0
                 j = self.max_jump

@@ -25,9 +25,12 @@ from dataclasses import dataclass
 from .dialect import mavlink
 from .linkspec import parse_link_spec, split_url
 from fcuemu.iolib.transport import open_transport
+from fcuemu.iolib.wire import LINK_CONTROL_CMD, SIM_COMMANDS
 
 
 
+# The acks that still leave a link without signal (failure mavlink_signal off): the harness's commands.
+HARNESS_ACKS = frozenset(SIM_COMMANDS) | {LINK_CONTROL_CMD, mavlink.MAV_CMD_INJECT_FAILURE}
 BATCH_BYTES = 1400  # frames per datagram up to this size: fits an Ethernet MTU
 
 
@@ -72,6 +75,8 @@ class Endpoint:
         self.mav.robust_parsing = True
         self.stats = LinkStats()
         self.tlog = tlog  # callable(bytes) that records every frame, or None
+        # Failure mavlink_signal off (fcu/mavlink/failure.py): only the harness's command acks leave.
+        self.signal_lost = False
         self.datagram = getattr(transport, "datagram", False)
         self._bad_run = 0  # bytes of the current stretch of garbage, not yet counted
         self._out: list[bytes] = []  # queued frames (queue / flush)
@@ -166,11 +171,15 @@ class Endpoint:
         return buf
 
     def send(self, msg) -> None:
+        if self.signal_lost and not _harness_ack(msg):
+            return
         self.transport.send(self._pack(msg))
 
     def queue(self, msg) -> None:
         """Pack now, send with the next `flush()`: a telemetry tick's messages go out in one write
         (one datagram of up to BATCH_BYTES on UDP, as PX4 does), not one system call each."""
+        if self.signal_lost and not _harness_ack(msg):
+            return
         buf = self._pack(msg)
         if self._out_len + len(buf) > BATCH_BYTES:
             self.flush()
@@ -191,3 +200,7 @@ class Endpoint:
 
     def close(self) -> None:
         self.transport.close()
+
+
+def _harness_ack(msg) -> bool:
+    return msg.get_msgId() == mavlink.MAVLINK_MSG_ID_COMMAND_ACK and msg.command in HARNESS_ACKS

@@ -12,12 +12,14 @@ from __future__ import annotations
 
 import time
 
-from fcuemu.iolib.wire import SIM_COMMANDS, SIM_CONTROL_CMD, SIM_STEP
+from fcuemu.iolib.wire import (DISTURB_FAILURE, SIM_COMMANDS, SIM_CONTROL_CMD, SIM_DISTURB_CMD,
+                               SIM_STEP)
 
 from ..commander.result import ACCEPTED, DENIED, IN_PROGRESS, UNSUPPORTED, CommandResult
 from ..topics import ManualControl
-from . import commands
+from . import commands, failure
 from .dialect import mavlink as m
+from .endpoint import HARNESS_ACKS
 from .links import Links
 from .linkspec import LinkConfig
 from .mission import MissionServer
@@ -27,6 +29,10 @@ from .telemetry import Telemetry
 
 WALL_HEARTBEAT_S = 1.0
 RETRANSMIT_MEMORY_S = 3.0
+INJECT_FAILURE = m.MAV_CMD_INJECT_FAILURE
+# What still crosses a ground link without signal (failure mavlink_signal off): the test harness's
+# commands (time control, disturbances, link control, failure injection) and their acks (endpoint.py).
+HARNESS_COMMANDS = HARNESS_ACKS
 
 
 class VehicleInterface:
@@ -45,7 +51,7 @@ class VehicleInterface:
         self.params.broadcast = self.links.broadcast
         self.missions = MissionServer(fw.mission, self.statustext, self.telemetry.mission_current, fw.fence, fw.rally)
         self.offboard = OffboardHandler(fw, self.statustext)
-        self._sim_requests: list = []  # (endpoint, (sysid, compid), command) awaiting the sim's ack
+        self._sim_requests: list = []  # (endpoint, (sysid, compid), command, sim command, decision) awaiting the sim
         self._recent: dict = {}  # (src, command) -> (wall time, CommandResult)
         self.handlers = {
             "HEARTBEAT": self._on_heartbeat,
@@ -126,8 +132,12 @@ class VehicleInterface:
         return tc in (0, 1)
 
     def handle(self, ep, msgs) -> None:
+        lost = getattr(ep, "signal_lost", False)
         for msg in msgs:
-            h = self.handlers.get(msg.get_type())
+            mtype = msg.get_type()
+            if lost and not (mtype in ("COMMAND_LONG", "COMMAND_INT") and msg.command in HARNESS_COMMANDS):
+                continue  # (failure mavlink_signal off) nothing arrives
+            h = self.handlers.get(mtype)
             if h is not None and self._for_us(msg):
                 h(ep, msg)
 
@@ -175,6 +185,9 @@ class VehicleInterface:
             self._relay_sim_control(ep, c, src)
             return
         t_us = self.fw.time_us
+        if c.command == INJECT_FAILURE:
+            self._inject_failure(ep, c, src)
+            return
         if c.command in commands.HANDLERS:
             result = commands.HANDLERS[c.command](self.fw, c, t_us)
         elif c.command in commands.REPLY_HANDLERS:
@@ -198,19 +211,54 @@ class VehicleInterface:
         if self._forward_to_sim is None:
             self._ack(ep, c.command, UNSUPPORTED, src)
             return
-        self._sim_requests.append((ep, src, c.command))
+        self._sim_requests.append((ep, src, c.command, c.command, None))
         self._forward_to_sim(m.MAVLink_command_long_message(0, 0, c.command, 0, c.param1, c.param2, c.param3,
                                                             c.param4, c.param5, c.param6, c.param7))
         if c.command == SIM_CONTROL_CMD and c.param1 == SIM_STEP:  # a step: tell the client it may take a while
             self._ack(ep, c.command, IN_PROGRESS, src)
 
     def on_sim_ack(self, ack) -> None:
-        for i, (ep, src, command) in enumerate(self._sim_requests):
-            if command == ack.command:
+        for i, (ep, src, command, sim_command, decision) in enumerate(self._sim_requests):
+            if sim_command == ack.command:
                 break
         else:
             return
         del self._sim_requests[i]
-        self._recent[(src, ack.command)] = (time.monotonic(), CommandResult(ack.result))
-        self._ack(ep, ack.command, ack.result, src, 0, ack.result_param2)
+        self._recent[(src, command)] = (time.monotonic(), CommandResult(ack.result))
+        self._ack(ep, command, ack.result, src, 0, ack.result_param2)
+        if decision is not None:  # a failure injection the sim answered
+            if ack.result == ACCEPTED:
+                failure.announce(self.fw, decision, ACCEPTED)
+            else:
+                unit, ftype, instance = decision.sim
+                self.statustext(2 if ack.result == DENIED else 4, f"Failure injection: the simulator refused "
+                                f"{failure.describe(unit, ftype, instance)} (MAV_RESULT {ack.result})")
+            self.flush_events()
+
+    # -- failure injection ---------------------------------------------------------------
+    def _inject_failure(self, ep, c, src) -> None:
+        """MAV_CMD_INJECT_FAILURE (fcu/mavlink/failure.py): refused, applied on our links, or relayed."""
+        if any(r[1] == src and r[2] == INJECT_FAILURE for r in self._sim_requests):
+            self._ack(ep, c.command, IN_PROGRESS, src)  # a retransmission while the sim works on it
+            return
+        d = failure.decide(self.fw, c, len(list(self.links)))
+        if d.sim is not None and self._forward_to_sim is not None:
+            unit, ftype, instance = d.sim
+            self._sim_requests.append((ep, src, c.command, SIM_DISTURB_CMD, d))
+            self._forward_to_sim(m.MAVLink_command_long_message(0, 0, SIM_DISTURB_CMD, 0, DISTURB_FAILURE, unit, ftype,
+                                                                instance, 0, 0, 0))
+            return
+        result = d.result if d.sim is None else CommandResult(UNSUPPORTED, "Failure injection: no simulator")
+        self._recent[(src, c.command)] = (time.monotonic(), result)
+        self._ack(ep, c.command, result.code, src)
+        if result.code != ACCEPTED and result.reason:
+            self.statustext(2 if result.code == DENIED else 4, result.reason)
+        failure.announce(self.fw, d, result.code)
+        self.apply_link_failures()
+        self.flush_events()
+
+    def apply_link_failures(self) -> None:
+        lost = self.fw.link_failures.mavlink_lost
+        for i, ls in enumerate(self.links):
+            ls.ep.signal_lost = i in lost
 
