@@ -181,6 +181,12 @@ class MilVehicle:
             return mavlink.MAV_RESULT_UNSUPPORTED
         return handler(self.fw, c, self.fw.time_us).code
 
+    def inject_failure(self, unit, ftype, instance: int = 0) -> int:
+        """MAV_CMD_INJECT_FAILURE, as tools.vehicle.SimVehicle.inject_failure (names or numbers)."""
+        from .vehicle import failure_numbers
+
+        return self.command(mavlink.MAV_CMD_INJECT_FAILURE, *failure_numbers(unit, ftype), instance)
+
     def _inject_failure(self, c) -> int:
         """MAV_CMD_INJECT_FAILURE as the fcu process decides it (fcu/mavlink/failure.py), the part the
         simulator applies given to the plant here; no ground links in MIL."""

@@ -27,8 +27,8 @@ import time
 os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil  # noqa: E402
 
-from fcuemu.iolib.wire import (DISTURB_FAULT, DISTURB_WIND, LINK_CONTROL_CMD, SIM_CONTROL_CMD,  # noqa: E402
-                               SIM_DISTURB_CMD, SIM_PAUSE, SIM_RUN, SIM_STEP)
+from fcuemu.iolib.wire import (DISTURB_FAULT, DISTURB_WIND, FAILURE_TYPES, FAILURE_UNITS,  # noqa: E402
+                               LINK_CONTROL_CMD, SIM_CONTROL_CMD, SIM_DISTURB_CMD, SIM_PAUSE, SIM_RUN, SIM_STEP)
 
 from .launcher import ProcessGroup  # noqa: E402
 from .vehicle_spec import VehicleSpec, start_vehicle  # noqa: E402
@@ -63,6 +63,13 @@ def attitude_target_args(time_boot_ms, sysid, roll_rad, pitch_rad, yaw_rad, thru
         mask |= 64
         thrust = 0.0
     return (time_boot_ms, sysid, 1, mask, list(euler_to_quat(roll_rad, pitch_rad, yaw_rad)), 0.0, 0.0, 0.0, thrust)
+
+
+def failure_numbers(unit, ftype) -> tuple[int, int]:
+    """(FAILURE_UNIT, FAILURE_TYPE) from MAVLink numbers or their names ("gps", "off")."""
+    u = FAILURE_UNITS[unit] if isinstance(unit, str) else int(unit)
+    t = FAILURE_TYPES[ftype] if isinstance(ftype, str) else int(ftype)
+    return u, t
 
 
 class SimVehicle:
@@ -254,6 +261,11 @@ class SimVehicle:
     def set_fault(self, fault_id: int, value: float) -> None:
         if self.command(SIM_DISTURB_CMD, DISTURB_FAULT, fault_id, value) != m.MAV_RESULT_ACCEPTED:
             raise VehicleError(f"fault {fault_id} refused")
+
+    def inject_failure(self, unit, ftype, instance: int = 0) -> int:
+        """MAV_CMD_INJECT_FAILURE (needs SYS_FAILURE_EN = 1): unit and type as MAVLink numbers or names
+        ("gps", "off"; iolib.wire.FAILURE_UNITS / FAILURE_TYPES); returns the MAV_RESULT."""
+        return self.command(m.MAV_CMD_INJECT_FAILURE, *failure_numbers(unit, ftype), instance)
 
     # -- the communication link (an emulated one: a link spec on the fcu side) --------------------
     def link_index(self, name: str) -> int:

@@ -36,7 +36,8 @@
 
 Paths (in [vary] and [overrides]) name what changes:
   any scenario key: seed, duration_s, noise, gust_std_m_s, controller, preset, home, wind_ned_m_s,
-      with an index for one component (wind_ned_m_s.0); params.NAME; events.N.FIELD (N in file order)
+      with an index for one component (wind_ned_m_s.0); params.NAME; events.N.FIELD (N in file order);
+      assert.N.FIELD (a run's own expectation, e.g. the reaction each failure of a failure matrix gets)
   wind.speed_m_s, wind.from_deg   the horizontal wind as speed and the direction it blows from
                                   (0 = from the north), replacing wind_ned_m_s's north and east parts
   airframe                        a stock airframe name or an airframe file
@@ -227,9 +228,16 @@ def _check_path(p: str, base: dict, fail) -> None:
         except (KeyError, IndexError, TypeError):
             fail(f"{p}: the airframe has no {rest!r}")
         return
+    if head == "assert":  # a run's own expectation (a failure matrix: the reaction each failure should get)
+        parts = rest.split(".")
+        n = len(base.get("assert", []))
+        if len(parts) != 2 or not parts[0].isdigit() or int(parts[0]) >= n or parts[1] not in scenario_format.ASSERT_KEYS:
+            fail(f"{p}: assert.N.FIELD with N < {n} (the scenario's assertions in file order) and FIELD one of "
+                 f"{sorted(scenario_format.ASSERT_KEYS)}")
+        return
     if head not in SCENARIO_KEYS or head in ("name", "description", "assert", "tolerances"):
         fail(f"{p}: not a path campaigns vary (scenario keys {sorted(SCENARIO_KEYS - {'name', 'description'})}, "
-             f"params.NAME, events.N.FIELD, {sorted(SPECIAL_PATHS)}, airframe.SECTION.KEY)")
+             f"params.NAME, events.N.FIELD, assert.N.FIELD, {sorted(SPECIAL_PATHS)}, airframe.SECTION.KEY)")
     if head == "params":
         if not rest:
             fail(f"{p}: name the parameter, params.NAME")

@@ -32,7 +32,11 @@ Actions and their fields:
   attitude (roll_deg, pitch_deg, yaw_deg, thrust = hover if absent; SET_ATTITUDE_TARGET, streamed like offboard),
   offboard_stop, goto (ned_m: fly there in Hold via DO_REPOSITION),
   mission (items = [{cmd = "takeoff"|"waypoint"|"loiter"|"land"|"rtl"|"speed", ned_m/alt_m, hold_s, speed_m_s}]),
-  mission_start, wind (wind_ned_m_s, gust_std_m_s), fault (name = "motor1_efficiency"|"gps_lost"|..., value)
+  mission_start, wind (wind_ned_m_s, gust_std_m_s),
+  fault: a failure as MAV_CMD_INJECT_FAILURE injects it (unit = "gyro"|"accel"|"mag"|"baro"|"gps"|"battery"|
+         "motor"|"rc_signal"|"mavlink_signal"|..., type = "off"|"stuck"|"garbage"|"wrong"|"ok"|..., instance = 0;
+         FAILURES.md lists what is applied; a scenario with one sets SYS_FAILURE_EN = 1), or a plant fault
+         (name = "motor1_efficiency"|"gps_lost"|..., value)
 Assertion fields: signal, ref (a signal name or a number; default the scenario reference `ref_<axis>`),
   after_s / before_s (window), and one or more of: max_abs_error, rmse_max, max_deviation (from the
   window's mean), min, max, final_abs_error, overshoot_pct_max + settle_s_max (a step at `step_t`;
@@ -103,8 +107,11 @@ class Scenario:
         return _to_period(self.duration_s)
 
     def all_params(self) -> dict:
-        """Parameters to set before the first step: the controller choice, the preset, then [params]."""
+        """Parameters to set before the first step: the controller choice, the preset, then [params]
+        (failure injection enabled when an event injects one)."""
         out = {"ATT_CTRL_MODE": CONTROLLERS[self.controller]}
+        if any(e.action == "fault" and "unit" in e.args for e in self.events):
+            out["SYS_FAILURE_EN"] = 1
         if self.preset:
             from ..airframes import SEED000_PRESETS
 
@@ -118,6 +125,28 @@ class Scenario:
 
 def _to_period(t_s: float) -> int:
     return int(round(t_s * 1e6 / PERIOD_US)) * PERIOD_US
+
+
+def _check_fault(i: int, ev: dict, fail) -> None:
+    """A fault event names a failure (unit, type, instance) or a plant fault (name, value)."""
+    from fcuemu.iolib.wire import FAILURE_TYPES, FAILURE_UNITS, FAULTS
+
+    keys = set(ev) - {"t", "action"}
+    form = {"unit", "type", "instance"} if "name" not in ev else {"name", "value"}
+    for k in sorted(keys - form):
+        fail(f"event {i} (fault): unknown field {k!r} (a fault has {', '.join(sorted(form))})")
+    if "name" in ev:
+        if ev["name"] not in FAULTS:
+            fail(f"event {i} (fault): name {ev['name']!r} is not a fault (one of {', '.join(FAULTS)})")
+        return
+    for k, table in (("unit", FAILURE_UNITS), ("type", FAILURE_TYPES)):
+        if k not in ev:
+            fail(f"event {i} (fault): needs {k} (one of {', '.join(table)})")
+        if ev[k] not in table:
+            fail(f"event {i} (fault): {k} {ev[k]!r} unknown (one of {', '.join(table)})")
+    inst = ev.get("instance", 0)
+    if not isinstance(inst, int) or isinstance(inst, bool) or inst < 0:
+        fail(f"event {i} (fault): instance {inst!r} must be a whole number >= 0 (0 = all)")
 
 
 def list_builtin() -> list[str]:
@@ -171,6 +200,8 @@ def parse(raw: dict, path: str = "<scenario>") -> Scenario:
         action = ev["action"]
         if action not in ACTIONS:
             fail(f"event {i}: unknown action {action!r} (one of {sorted(ACTIONS)})")
+        if action == "fault":
+            _check_fault(i, ev, fail)
         t_us = _to_period(float(ev["t"]))
         if not 0 <= t_us <= sc.duration_us:
             fail(f"event {i}: t = {ev['t']} outside the scenario's 0..{sc.duration_s} s")

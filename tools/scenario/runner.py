@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from fcuemu.iolib.wire import FAULTS, PX4_MODES
+from fcuemu.iolib.wire import FAILURE_TYPES, FAILURE_UNITS, FAULTS, PX4_MODES
 
 from .format import Scenario, ScenarioError
 from .trajectories import TRAJECTORIES
@@ -129,6 +129,9 @@ class ScenarioRunner:
             result = d.command(mavlink.MAV_CMD_MISSION_START, 0, 0)
         elif act == "wind":
             d.set_wind(tuple(a.get("wind_ned_m_s", (0, 0, 0))), float(a.get("gust_std_m_s", 0.0)))
+        elif act == "fault" and "unit" in a:  # MAV_CMD_INJECT_FAILURE, as a ground station sends it
+            result = d.command(mavlink.MAV_CMD_INJECT_FAILURE, FAILURE_UNITS[a["unit"]], FAILURE_TYPES[a["type"]],
+                               int(a.get("instance", 0)))
         elif act == "fault":
             if a["name"] not in FAULTS:
                 raise ScenarioError(f"unknown fault {a['name']!r} (one of {sorted(FAULTS)})")
