@@ -45,6 +45,9 @@ CASES = {
     "geofence": (8.0, 150, ["geofence uploaded and read back", "vehicle says: Geofence breached", "Hold",
                             "returned, landed and disarmed", "geofence cleared"]),
     "rally": (8.0, 150, ["rally point uploaded and read back", "45 m out; returning", "from the rally point"]),
+    "failure": (4.0, 120, ["not modelled) refused: UNSUPPORTED",
+                           "GPS off injected", "vehicle says: Failsafe: position estimate lost", "landing without GPS",
+                           "landed and disarmed", "GPS restored"]),
 }
 
 
