@@ -177,7 +177,7 @@ class Plant:
         """MAV_CMD_INJECT_FAILURE's (unit, type) on instance (0 = all) in the part that fails
         (sim/faults.py); returns what changed. FailureError (`.unsupported`) if it cannot be applied."""
         f = self._failures
-        if ftype == STUCK and self._last_reading is None:
+        if ftype == STUCK and unit != _MOTOR_UNIT and self._last_reading is None:
             raise FailureError("no sensor sample yet to hold")
         what = f.set(unit, ftype, instance, self._last_reading, self._x[W1:])
         if unit == _MOTOR_UNIT:
