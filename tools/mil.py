@@ -201,6 +201,7 @@ class MilVehicle:
         elif code != mavlink.MAV_RESULT_ACCEPTED and d.result.reason:
             self.fw.event(2 if code == mavlink.MAV_RESULT_DENIED else 4, d.result.reason)
         fcu_failure.announce(self.fw, d, code)
+        self.events.extend(self.fw.take_events())  # what the ground would read now
         return code
 
     def set_param(self, name: str, value) -> None:
