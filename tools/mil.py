@@ -24,13 +24,14 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from fcuemu.fcu.core import Firmware
 from fcuemu.fcu.mavlink import commands as fcu_commands
+from fcuemu.fcu.mavlink import failure as fcu_failure
 from fcuemu.fcu.mavlink.hil import battery_from_hil, gps_from_hil, sensor_from_hil
 from fcuemu.fcu.params import ParamRegistry
 from fcuemu.fcu.scheduler import Scheduler
 from fcuemu.fcu.tasks import CORE, add_tasks
 from fcuemu.sim.airframe import Airframe, load_airframe
 from fcuemu.sim.hilwire import STATE_LOG_COLUMNS, battery_fields, hil_gps_fields, hil_sensor_fields
-from fcuemu.sim.plant import Plant, PlantConfig
+from fcuemu.sim.plant import FailureError, Plant, PlantConfig
 
 from .airframes import fcu_defaults
 from .vehicle_spec import DEFAULT_HOME
@@ -136,8 +137,8 @@ class MilVehicle:
         g = p.sample_gps()
         if g is not None:
             fw.on_gps(gps_from_hil(self._hil_gps(*hil_gps_fields(g))))
-        if self.k % self.battery_every == 0:
-            fw.on_battery(battery_from_hil(self._battery(*battery_fields(p.battery_reading()))))
+        if self.k % self.battery_every == 0 and (b := p.battery_reading()) is not None:
+            fw.on_battery(battery_from_hil(self._battery(*battery_fields(b))))
         s = sensor_from_hil(self._hil_sensor(*hil_sensor_fields(p.sample_sensors())))
         fw.on_sensor(s)
         self.sched.run(s.time_us)
@@ -173,10 +174,35 @@ class MilVehicle:
         else:
             c = _Command(kind="COMMAND_INT", command=command, frame=int_frame, param1=ps[0], param2=ps[1],
                          param3=ps[2], param4=ps[3], x=int(params[4]), y=int(params[5]), z=ps[6])
+        if command == mavlink.MAV_CMD_INJECT_FAILURE:
+            return self._inject_failure(c)
         handler = fcu_commands.HANDLERS.get(command)
         if handler is None:
             return mavlink.MAV_RESULT_UNSUPPORTED
         return handler(self.fw, c, self.fw.time_us).code
+
+    def inject_failure(self, unit, ftype, instance: int = 0) -> int:
+        """MAV_CMD_INJECT_FAILURE, as tools.vehicle.SimVehicle.inject_failure (names or numbers)."""
+        from .vehicle import failure_numbers
+
+        return self.command(mavlink.MAV_CMD_INJECT_FAILURE, *failure_numbers(unit, ftype), instance)
+
+    def _inject_failure(self, c) -> int:
+        """MAV_CMD_INJECT_FAILURE as the fcu process decides it (fcu/mavlink/failure.py), the part the
+        simulator applies given to the plant here; no ground links in MIL."""
+        d = fcu_failure.decide(self.fw, c, 0)
+        code = d.result.code
+        if d.sim is not None:
+            unit, ftype, instance = d.sim
+            try:
+                self.plant.set_failure(unit, instance, ftype)
+            except FailureError as e:
+                code = mavlink.MAV_RESULT_UNSUPPORTED if e.unsupported else mavlink.MAV_RESULT_DENIED
+        elif code != mavlink.MAV_RESULT_ACCEPTED and d.result.reason:
+            self.fw.event(2 if code == mavlink.MAV_RESULT_DENIED else 4, d.result.reason)
+        fcu_failure.announce(self.fw, d, code)
+        self.events.extend(self.fw.take_events())  # what the ground would read now
+        return code
 
     def set_param(self, name: str, value) -> None:
         self.params.set(name, value)
