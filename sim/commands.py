@@ -9,7 +9,12 @@ Time control (PX4 has none; CI users miss it most): COMMAND_LONG `SIM_CONTROL_CM
   param1 = 0 run, 1 pause, 2 step param2 periods then pause; param3 = speed factor
   (NaN or < 0 keeps it). The COMMAND_ACK comes when the action is done (for a step:
   once the steps ran and the sim is paused again); its result_param2 is the vehicle
-  time in ms. A paused sim keeps the link alive with heartbeats.
+  time in ms: the time the plant stands at, whose sensor sample has not gone out yet
+  (the firmware's last tick was one period earlier). Commands act at cycle boundaries
+  (link.py), so a pause reports exactly where the vehicle stopped and a step of N
+  periods moves it by exactly N. A run, pause or step that replaces a step still under
+  way answers that step first (MAV_RESULT_FAILED, with the time it got to). A paused
+  sim keeps the link alive with heartbeats.
 
 Any other command is answered UNSUPPORTED.
 """
@@ -59,6 +64,10 @@ class SimCommands:
             self.speed = float(m.param3)
             self._restart_pacing()
         src = (m.get_srcSystem(), m.get_srcComponent())
+        if action in (SIM_RUN, SIM_PAUSE, SIM_STEP) and self.pending_ack:
+            cmd, sysid, compid = self.pending_ack  # a step under way, replaced by this command
+            self.pending_ack = None
+            self._ack(cmd, mavlink.MAV_RESULT_FAILED, sysid, compid)
         if action == SIM_RUN:
             self.paused = False
             self.steps_left = -1

@@ -15,8 +15,12 @@ re-offers sample 0: vehicle time starts with the firmware, so a run is a functio
 inputs and seed, never of start-up timing. In real-time mode (no lockstep) the physics
 freewheels at speed x wall clock with the latest controls.
 
-Disturbances and time control (run, pause, step, speed) arrive as COMMAND_LONG on this link;
-commands.py serves them.
+Disturbances, time control (run, pause, step, speed) and snapshots arrive as COMMAND_LONG on
+this link; commands.py serves them. A command that arrives while a cycle is in flight (sample
+sent, controls not yet applied) waits for the end of that cycle: every command acts at a cycle
+boundary, where the plant stands at t_k and no sample of t_k has gone out yet. So a pause
+reports the time the vehicle stands at, a step of N periods moves it by exactly N, and a
+disturbance applies at the same vehicle time whatever the pacing.
 
 A firmware silent for `peer_timeout_s` (wall clock) ends the sim with exit status 3
 and a message naming it: never a hang.
@@ -107,6 +111,8 @@ class SimLink(SimCommands):
         self.wall0 = None
         self.sim0_us = plant.time_us
         self.exit_reason = None
+        self.mid_cycle = False  # a sample is out and its controls not yet applied
+        self.deferred: list = []  # COMMAND_LONGs that came mid-cycle, served at its end
 
     # -- wire format --------------------------------------------------------
     def _pack_cycle(self) -> list:
@@ -191,7 +197,10 @@ class SimLink(SimCommands):
             if mid == mavlink.MAVLINK_MSG_ID_HIL_ACTUATOR_CONTROLS:
                 got |= self._controls(m.time_usec, m.controls, m.mode)
             elif mid == mavlink.MAVLINK_MSG_ID_COMMAND_LONG:
-                self._command(m)
+                if self.mid_cycle:
+                    self.deferred.append(m)
+                else:
+                    self._command(m)
             elif mid == mavlink.MAVLINK_MSG_ID_BAD_DATA:
                 self.stats["bad_frames"] += 1
         return got
@@ -322,6 +331,7 @@ class SimLink(SimCommands):
                         continue
             if cycle_bytes is None:
                 cycle_bytes = self._pack_cycle()
+            self.mid_cycle = True
             self._send_cycle(cycle_bytes)
             # Lockstep: wait for the controls answering this sample.
             if lockstep:
@@ -359,10 +369,15 @@ class SimLink(SimCommands):
             if log is not None:
                 log.write((plant.time_us, *plant.x, 1.0 if plant.on_ground else 0.0,
                            *self.controls, 1.0 if self.armed else 0.0))
+            self.mid_cycle = False
             if self.steps_left > 0:
                 self.steps_left -= 1
                 if self.steps_left == 0:
                     self._finish_steps()
+            if self.deferred:
+                commands, self.deferred = self.deferred, []
+                for m in commands:
+                    self._command(m)
 
     def summary(self) -> dict:
         return {"sim_time_s": (self.plant.time_us) / 1e6, **self.stats, "spin_backoffs": self.spin.backoffs,

@@ -218,7 +218,7 @@ class SimVehicle:
         self.paused = True
         self.time_us += n * self.period_us
         reported_ms = self._last_ack.result_param2
-        if abs(reported_ms * 1000 - self.time_us) >= 1000:
+        if reported_ms * 1000 != self.time_us:  # pause and step are exact (sim/commands.py)
             raise VehicleError(f"vehicle time {reported_ms} ms, expected {self.time_us / 1000:.0f} ms")
 
     def run_for(self, seconds: float) -> None:

@@ -1,8 +1,13 @@
 """Time control: pause a flying vehicle, step exactly N periods, run until a predicate, all deterministic."""
 
+import time
+
 import numpy as np
+import pytest
+from pymavlink import mavutil
 
 from fcuemu.iolib.steplog import read
+from fcuemu.iolib.wire import SIM_CONTROL_CMD, SIM_PAUSE, SIM_RUN, SIM_STEP
 from fcuemu.tools.vehicle import SimVehicle, m
 
 
@@ -45,3 +50,52 @@ def test_set_speed_and_resume_keep_running():
         assert t > 400
         v.pause()
         assert v.time_us >= 400_000
+
+
+def _client(v):
+    """A plain pymavlink client on the vehicle's extra endpoint."""
+    conn = mavutil.mavlink_connection(f"udpout:127.0.0.1:{v.link_port('extra0')}", source_system=245,
+                                      source_component=190, dialect="common")
+    conn.mav.heartbeat_send(m.MAV_TYPE_GCS, m.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+    assert conn.wait_heartbeat(timeout=10) is not None
+    return conn
+
+
+def _time_control(conn, sysid, action, n=float("nan"), timeout_s=20.0):
+    """SIM_CONTROL_CMD and its final ack's vehicle time (ms)."""
+    conn.mav.command_long_send(sysid, 1, SIM_CONTROL_CMD, 0, action, n, float("nan"), 0, 0, 0, 0)
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        ack = conn.recv_match(type="COMMAND_ACK", blocking=True, timeout=0.5)
+        if ack is not None and ack.command == SIM_CONTROL_CMD and ack.result != m.MAV_RESULT_IN_PROGRESS:
+            assert ack.result == m.MAV_RESULT_ACCEPTED
+            return ack.result_param2
+    raise AssertionError(f"no final ack for time control action {action}")
+
+
+def _truth_time_us(conn, sysid):
+    conn.recv_match(type="HIL_STATE_QUATERNION", blocking=False)
+    conn.mav.command_long_send(sysid, 1, m.MAV_CMD_REQUEST_MESSAGE, 0, m.MAVLINK_MSG_ID_HIL_STATE_QUATERNION,
+                               0, 0, 0, 0, 0, 0)
+    msg = conn.recv_match(type="HIL_STATE_QUATERNION", blocking=True, timeout=5)
+    assert msg is not None
+    return msg.time_usec
+
+
+@pytest.mark.parametrize("speed", [1.0, 0.0])
+def test_pause_reports_where_the_vehicle_stands_and_steps_are_exact(vehicle_factory, speed):
+    """From a plain MAVLink client on a running vehicle: the pause's ack is the time the plant stands
+    at (its truth says so too), and a step of N periods moves it by exactly N x 4 ms, every time."""
+    v = vehicle_factory(speed=speed)
+    conn = _client(v)
+    try:
+        for n in (250, 25, 1, 250) if speed else (250, 25, 1, 7, 250):
+            _time_control(conn, v.sysid, SIM_RUN)
+            time.sleep(0.05)  # let it run a little, paused wherever a cycle happens to be
+            t0 = _time_control(conn, v.sysid, SIM_PAUSE)
+            assert _truth_time_us(conn, v.sysid) == t0 * 1000
+            t1 = _time_control(conn, v.sysid, SIM_STEP, float(n))
+            assert t1 - t0 == 4 * n
+            assert _truth_time_us(conn, v.sysid) == t1 * 1000
+    finally:
+        conn.close()
