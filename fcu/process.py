@@ -26,20 +26,23 @@ import sys
 import time
 
 from fcuemu.iolib.args import parse_assignments
+from fcuemu.iolib.snapshot import default_state_dir, ensure_state_dir
 from fcuemu.iolib.fast import Decoder, Encoder
 from fcuemu.iolib.spin import SpinGovernor
 from fcuemu.iolib.tlog import TlogWriter
 from fcuemu.iolib.transport import TransportError
-from fcuemu.iolib.wire import API_BASE_PORT, GCS_PORT, HIL_BASE_PORT, SIM_COMMANDS
+from fcuemu.iolib.wire import API_BASE_PORT, GCS_PORT, HIL_BASE_PORT, SIM_COMMANDS, SNAPSHOT_CMD
 
 from .core import Firmware
 from .mavlink.dialect import mavlink
 from .mavlink.endpoint import Endpoint
 from .mavlink.hil import battery_from_hil, gps_from_hil, sensor_from_fields, sensor_from_hil
 from .mavlink.linkspec import LinkConfig
+from .mavlink.snapshots import SnapshotService
 from .mavlink.vehicle import VehicleInterface
 from .params import ParamError, ParamRegistry
 from .scheduler import Scheduler
+from .snapshot import started
 from .tasks import CONTROL_HZ, add_tasks
 
 EXIT_PEER_LOST = 3
@@ -153,6 +156,9 @@ class FcuProcess:
         self.started_wall = time.monotonic()
         self.stats = {"samples": 0, "duplicates": 0, "backwards": 0}
         self._pending_sim_acks: list = []
+        self.snapshots = self.vehicle.snapshots = SnapshotService(
+            self.fw, self.sched, self.vehicle, forward_to_sim=self._forward_to_sim, lockstep=not args.realtime,
+            state_dir=ensure_state_dir(args.state_dir or default_state_dir(self.sysid)), on_restored=self._on_restored)
 
     # -- set-up -------------------------------------------------------------
     @staticmethod
@@ -247,6 +253,18 @@ class FcuProcess:
             elif mid == mavlink.MAVLINK_MSG_ID_COMMAND_ACK:
                 if m.command in SIM_COMMANDS:
                     self.vehicle.on_sim_ack(m)
+                elif m.command == SNAPSHOT_CMD:
+                    self.snapshots.on_sim_ack(m)
+            elif mid == mavlink.MAVLINK_MSG_ID_STATUSTEXT:  # the sim's word (why it refused a snapshot)
+                self.vehicle.links.broadcast(m)
+
+    def _on_restored(self, t_us: int) -> None:
+        """A snapshot was restored (the sim stands at t_us): the shell's lockstep fields follow the core."""
+        self.last_sensor_t = self.fw.time_us if started(self.sched) else -1
+        self.last_controls_bytes = None
+        self.t_us = self.fw.time_us
+        if self.steplog is not None:
+            self.steplog.cut(t_us - 1)
 
     def _forward_to_sim(self, msg) -> None:
         self.hil.send(msg)

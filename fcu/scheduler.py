@@ -130,6 +130,20 @@ class Scheduler:
             else:
                 task.fn(t_us)
 
+    # -- snapshots: where the schedule stands (the functions belong to whoever built it) ----
+    def timing(self) -> dict:
+        return {"started": self._started, "ticks": self.ticks, "due_us": {t.name: t.next_due_us for t in self.tasks}}
+
+    def set_timing(self, timing: dict) -> None:
+        """Resume a schedule from `timing()`. A task it does not name (a shell task, when the
+        timing came from an in-process run) is due with the soonest task, as a 250 Hz one is."""
+        due = timing["due_us"]
+        soonest = min(due.values(), default=0)
+        for task in self.tasks:
+            task.next_due_us = due.get(task.name, soonest)
+        self._started = bool(timing["started"])
+        self.ticks = int(timing["ticks"])
+
     def report(self) -> dict:
         """Per-task execution profile, in table order."""
         period_us = self.tick_period_us

@@ -17,9 +17,9 @@ class StepLog:
     def __init__(self, path: str, columns: list[str], meta: dict | None = None, flush_rows: int = 500):
         self.columns = list(columns)
         self._pack = struct.Struct("<%dd" % len(self.columns)).pack
-        self._f = open(path, "wb")
+        self._f = open(path, "w+b")
         header = {"format": FORMAT, "columns": self.columns, "meta": meta or {}}
-        self._f.write((json.dumps(header, sort_keys=True) + "\n").encode())
+        self._header_bytes = self._f.write((json.dumps(header, sort_keys=True) + "\n").encode())
         self._rows: list[bytes] = []
         self._flush_rows = flush_rows
 
@@ -33,6 +33,25 @@ class StepLog:
             self._f.write(b"".join(self._rows))
             self._rows.clear()
             self._f.flush()
+
+    def cut(self, after_us: int) -> None:
+        """Drop every row whose first column (t_us) is later than `after_us`: after a restore the
+        log holds the vehicle's history as it now stands. The rows are in time order (a cut keeps
+        them so), so the cut point is found by bisection."""
+        self.flush()
+        f = self._f
+        size = len(self.columns) * 8
+        start = self._header_bytes
+        lo, hi = 0, (f.seek(0, 2) - start) // size
+        while lo < hi:
+            mid = (lo + hi) // 2
+            f.seek(start + mid * size)
+            if struct.unpack("<d", f.read(8))[0] <= after_us:
+                lo = mid + 1
+            else:
+                hi = mid
+        f.seek(start + lo * size)
+        f.truncate()
 
     def close(self) -> None:
         self.flush()

@@ -7,8 +7,8 @@ PX4's simulator_mavlink fix the simulator interface for both of its ends). Two k
   UDP ports, the custom-mode numbers packed into HEARTBEAT.custom_mode, the simulator's
   component id, MAVLink 2 signing's epoch.
 - fcuemu's own MAVLink additions, in the MAV_CMD_USER range (which no autopilot interprets):
-  time control and disturbances (relayed by the fcu to the sim), link control (the fcu's
-  emulated radios), and the fault ids those commands carry.
+  time control and disturbances (relayed by the fcu to the sim), snapshots (both processes),
+  link control (the fcu's emulated radios), and the fault ids those commands carry.
 """
 
 from __future__ import annotations
@@ -36,6 +36,11 @@ FAULT_IDS = {1: "motor1_efficiency", 2: "motor2_efficiency", 3: "motor3_efficien
 FAULTS = {name: fid for fid, name in FAULT_IDS.items()}
 
 SIM_COMMANDS = (SIM_CONTROL_CMD, SIM_DISTURB_CMD)  # what the fcu relays to the sim
+
+# -- snapshots: COMMAND_LONG to the fcu, which has the sim do its part first -------------------------
+SNAPSHOT_CMD = 31013  # MAV_CMD_USER_4; param1 action, param2 slot (a file in the vehicle's state directory)
+SNAPSHOT_SAVE, SNAPSHOT_LOAD, SNAPSHOT_RESET = 0, 1, 2  # param1 of SNAPSHOT_CMD (reset: the state at start)
+# The final COMMAND_ACK comes when both processes are done; result_param2 = the vehicle time in ms.
 
 # -- link control: COMMAND_LONG handled by the fcu (its emulated links) ------------------------
 LINK_CONTROL_CMD = 31012  # MAV_CMD_USER_3; param1 action, param2 the link's index (api, gcs, extra0, ...)

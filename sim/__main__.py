@@ -30,6 +30,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--duration", type=float, default=None, help="stop after this many vehicle seconds")
     p.add_argument("--start-paused", action="store_true", help="wait for a run/step time-control command")
     p.add_argument("--log-dir", default=None, help="write sim_states.bin (per-step true state) here")
+    p.add_argument("--state-dir", default=None,
+                   help="snapshot slots (shared with the fcu); default: a private directory per system id")
     p.add_argument("--no-noise", action="store_true", help="noise-free sensors")
     p.add_argument("--physics-dt-us", type=int, default=4000, help="physics step (a divisor of 4000)")
     p.add_argument("--wind", default="0,0,0", help="constant wind N,E,D in m/s")
@@ -112,6 +114,13 @@ def run(args) -> int:
         print(f"sim: {e}", file=sys.stderr)
         return 2
     sysid = args.sysid if args.sysid is not None else 1 + instance
+    from fcuemu.iolib.snapshot import SnapshotError, default_state_dir, ensure_state_dir
+
+    try:
+        state_dir = ensure_state_dir(args.state_dir or default_state_dir(sysid))
+    except (SnapshotError, OSError) as e:
+        print(f"sim: --state-dir: {e}", file=sys.stderr)
+        return 2
     log = None
     if args.log_dir:
         os.makedirs(args.log_dir, exist_ok=True)
@@ -120,7 +129,7 @@ def run(args) -> int:
     link = SimLink(plant, transport, sysid=sysid, speed=args.speed, lockstep=not args.realtime,
                    peer_timeout_s=args.peer_timeout, connect_timeout_s=args.connect_timeout,
                    truth_rate_hz=args.truth_rate, duration_s=args.duration, start_paused=args.start_paused,
-                   log=log, pair_token=args.pair_token)
+                   log=log, pair_token=args.pair_token, state_dir=state_dir)
     emit({"event": "ready", "process": "sim", "instance": instance, "hil": transport.description,
           "port": transport.port, "sysid": sysid, "airframe": airframe.name, "pid": os.getpid()})
     wall0 = time.monotonic()

@@ -16,6 +16,15 @@ Time control (PX4 has none; CI users miss it most): COMMAND_LONG `SIM_CONTROL_CM
   way answers that step first (MAV_RESULT_FAILED, with the time it got to). A paused
   sim keeps the link alive with heartbeats.
 
+Snapshots: COMMAND_LONG `SNAPSHOT_CMD` (iolib.wire), sent by the fcu, which does its own
+part once the sim has acked (fcu/mavlink/snapshots.py). At the cycle boundary where it
+arrives: param1 = SNAPSHOT_SAVE writes the sim's part for slot param2 (a part file in the
+state directory, which the fcu merges into the slot's snapshot file), SNAPSHOT_LOAD puts the
+plant into the state of slot param2's file, SNAPSHOT_RESET into the state it had at start.
+A load or reset leaves the sim paused there, cuts its step log back to that time and sends
+the truth; a refusal (another airframe, a damaged file) is answered DENIED with the reason as
+STATUSTEXT, and changes nothing.
+
 Any other command is answered UNSUPPORTED.
 """
 
@@ -25,15 +34,19 @@ import math
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from fcuemu.iolib import snapshot as snap
 from fcuemu.iolib.wire import (DISTURB_FAULT, DISTURB_WIND, FAULT_IDS, SIM_CONTROL_CMD, SIM_DISTURB_CMD, SIM_PAUSE,
-                               SIM_RUN, SIM_STEP)
+                               SIM_RUN, SIM_STEP, SNAPSHOT_CMD, SNAPSHOT_LOAD, SNAPSHOT_RESET, SNAPSHOT_SAVE)
+
+from . import snapshot as sim_snapshot
 
 
 class SimCommands:
     """The command handlers of SimLink (link.py), which mixes them in.
 
     They act on the link's plant and its time-control state (`speed`, `paused`, `steps_left`,
-    `pending_ack`) and answer through its `_send_msg`, `_truth_msg` and `_restart_pacing`.
+    `pending_ack`, `k`, `state_dir`, `start_state`, `log`) and answer through its `_send_msg`,
+    `_truth_msg` and `_restart_pacing`.
     """
 
     def _disturb(self, m) -> int:
@@ -51,7 +64,64 @@ class SimCommands:
             return mavlink.MAV_RESULT_ACCEPTED
         return mavlink.MAV_RESULT_DENIED
 
+    def _snapshot(self, m) -> int:
+        action = int(m.param1) if not math.isnan(m.param1) else -1
+        slot = int(m.param2) if not math.isnan(m.param2) else 0
+        if not self.lockstep:
+            self._say(4, "snapshots need a lockstep vehicle")
+            return mavlink.MAV_RESULT_UNSUPPORTED
+        try:
+            if action == SNAPSHOT_RESET:
+                self._restore(self.start_state, "the start state")
+                return mavlink.MAV_RESULT_ACCEPTED
+            if action not in (SNAPSHOT_SAVE, SNAPSHOT_LOAD):
+                return mavlink.MAV_RESULT_DENIED
+            if self.state_dir is None:
+                raise snap.SnapshotError("no state directory (--state-dir)")
+            if action == SNAPSHOT_SAVE:
+                snap.write(snap.part_path(self.state_dir, slot, sim_snapshot.PART), sim_snapshot.meta(self.plant),
+                           {sim_snapshot.PART: sim_snapshot.capture(self.plant, self.k)})
+                return mavlink.MAV_RESULT_ACCEPTED
+            path = snap.slot_path(self.state_dir, slot)
+            meta, parts = snap.read(path)
+            sim_snapshot.check(meta, self.plant, path)
+            if sim_snapshot.PART not in parts:
+                raise snap.SnapshotError(f"{path}: holds no sim part")
+            self._restore(parts[sim_snapshot.PART], path)
+            return mavlink.MAV_RESULT_ACCEPTED
+        except (snap.SnapshotError, OSError) as e:
+            self._say(3, f"snapshot refused: {e}")
+            return mavlink.MAV_RESULT_DENIED
+
+    def _restore(self, data: bytes, what: str) -> None:
+        self.k = sim_snapshot.restore(data, self.plant, what)  # all or nothing
+        if self.pending_ack:
+            cmd, sysid, compid = self.pending_ack
+            self.pending_ack = None
+            self._ack(cmd, mavlink.MAV_RESULT_FAILED, sysid, compid)
+        self.paused = True
+        self.steps_left = -1
+        if self.log is not None:
+            self.log.cut(self.plant.time_us)
+        self._restart_pacing()
+        self._send_msg(self._truth_msg())
+
+    def _say(self, severity: int, text: str) -> None:
+        """On stderr, and as STATUSTEXT (50-byte chunks, MAVLink 2 id / chunk_seq) for the fcu to relay."""
+        print(f"sim: {text}", file=self.out, flush=True)
+        data = f"sim: {text}".encode("utf-8", "replace")
+        chunks = [data[i:i + 50] for i in range(0, len(data), 50)] or [b""]
+        if len(chunks) > 1 and len(chunks[-1]) == 50:
+            chunks.append(b"")
+        self._text_id = getattr(self, "_text_id", 0) % 65535 + 1
+        for seq, chunk in enumerate(chunks):
+            self._send_msg(mavlink.MAVLink_statustext_message(severity, chunk, self._text_id if len(chunks) > 1 else 0,
+                                                              seq))
+
     def _command(self, m) -> None:
+        if m.command == SNAPSHOT_CMD:
+            self._ack(m.command, self._snapshot(m), m.get_srcSystem(), m.get_srcComponent())
+            return
         if m.command == SIM_DISTURB_CMD:
             self._ack(m.command, self._disturb(m), m.get_srcSystem(), m.get_srcComponent())
             return

@@ -41,6 +41,7 @@ from fcuemu.iolib.wire import SIM_COMPID
 
 from .commands import SimCommands
 from .hilwire import battery_fields, hil_gps_fields, hil_sensor_fields, hil_state_quaternion_fields
+from .snapshot import capture as capture_plant
 
 RESEND_S = 0.1
 # Busy-wait this long for the controls before blocking (iolib spin_readable): cheaper than being
@@ -78,7 +79,8 @@ class SimLink(SimCommands):
     def __init__(self, plant, transport, *, sysid: int = 1, speed: float = 1.0, lockstep: bool = True,
                  control_period_us: int = 4000, peer_timeout_s: float = 1.0, connect_timeout_s: float = 30.0,
                  truth_rate_hz: float = 10.0, battery_rate_hz: float = 10.0, duration_s: float | None = None,
-                 start_paused: bool = False, log=None, out=None, pair_token: int | None = None):
+                 start_paused: bool = False, log=None, out=None, pair_token: int | None = None,
+                 state_dir: str | None = None):
         self.plant = plant
         self.pair_token = pair_token
         self.spin = SpinGovernor(SPIN_S)
@@ -111,6 +113,8 @@ class SimLink(SimCommands):
         self.wall0 = None
         self.sim0_us = plant.time_us
         self.exit_reason = None
+        self.state_dir = state_dir  # snapshot slots (commands.py)
+        self.start_state = capture_plant(plant, 0)  # what SNAPSHOT_RESET goes back to
         self.mid_cycle = False  # a sample is out and its controls not yet applied
         self.deferred: list = []  # COMMAND_LONGs that came mid-cycle, served at its end
 

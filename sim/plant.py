@@ -114,6 +114,17 @@ class Plant:
         self._mag_value = (0.0, 0.0, 0.0)
         self._baro_value = (0.0, 0.0, 0.0)
 
+    # -- snapshots (sim/snapshot.py): the state without the code built from it -------------
+    _DERIVED = ("model", "_rk4", "_dc", "_kq")  # rebuilt from the airframe, gravity, efficiencies, torque
+
+    def __getstate__(self) -> dict:
+        return {k: v for k, v in self.__dict__.items() if k not in self._DERIVED}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.clear()
+        self.__dict__.update(state)
+        self._build_model()
+
     # -- configuration -----------------------------------------------------
     def _build_model(self) -> None:
         self.model = Model(self.airframe, self._g, tuple(self._efficiency), self._torque)

@@ -12,6 +12,10 @@ between them is a difference in how the deployed code runs — which is what PIL
 Per cycle k (one 4 ms control period):
   HIL_GPS (if due) -> truth (if due) -> BATTERY_STATUS (if due) -> HIL_SENSOR(t_k) -> scheduler tick
   -> HIL_ACTUATOR_CONTROLS -> plant step to t_{k+1}
+
+Snapshots (`snapshot()`, `restore()`, `reset()`) use the processes' own capture code
+(sim/snapshot.py, fcu/snapshot.py) and file format (iolib/snapshot.py): a MIL snapshot
+restores into a SimVehicle and the other way round.
 """
 
 from __future__ import annotations
@@ -22,12 +26,15 @@ from types import SimpleNamespace
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from fcuemu.fcu import snapshot as fcu_snapshot
 from fcuemu.fcu.core import Firmware
 from fcuemu.fcu.mavlink import commands as fcu_commands
 from fcuemu.fcu.mavlink.hil import battery_from_hil, gps_from_hil, sensor_from_hil
 from fcuemu.fcu.params import ParamRegistry
 from fcuemu.fcu.scheduler import Scheduler
 from fcuemu.fcu.tasks import CORE, add_tasks
+from fcuemu.iolib import snapshot as snap
+from fcuemu.sim import snapshot as sim_snapshot
 from fcuemu.sim.airframe import Airframe, load_airframe
 from fcuemu.sim.hilwire import STATE_LOG_COLUMNS, battery_fields, hil_gps_fields, hil_sensor_fields
 from fcuemu.sim.plant import Plant, PlantConfig
@@ -125,6 +132,7 @@ class MilVehicle:
         self.log = log
         self.sim_rows: list = []
         self.fcu_rows: list = []
+        self._start = self.snapshot()
 
     # -- time ---------------------------------------------------------------------
     @property
@@ -162,6 +170,47 @@ class MilVehicle:
     def run_to(self, t_us: int) -> None:
         while self.plant.time_us < t_us:
             self.cycle()
+
+    # -- snapshots ----------------------------------------------------------------------------
+    def snapshot(self, path: str | None = None) -> bytes:
+        """The complete state now, as a snapshot file's bytes (also written to `path` if given)."""
+        p = self.plant
+        parts = {sim_snapshot.PART: sim_snapshot.capture(p, self.k),
+                 fcu_snapshot.PART: fcu_snapshot.capture(self.fw, self.sched)}
+        data = snap.pack(sim_snapshot.meta(p), parts)
+        if path is not None:
+            snap.write(path, sim_snapshot.meta(p), parts)
+        return data
+
+    def restore(self, source) -> int:
+        """Continue from a snapshot (a file path or snapshot bytes); returns its vehicle time (us).
+
+        Checked before anything changes (SnapshotError: another airframe or format version, a
+        truncated or foreign file). The per-step rows are cut back to the snapshot's time."""
+        if isinstance(source, (bytes, bytearray)):
+            meta, parts = snap.unpack(bytes(source))
+        else:
+            meta, parts = snap.read(source)
+        what = "snapshot" if isinstance(source, (bytes, bytearray)) else source
+        sim_snapshot.check(meta, self.plant, what)
+        if sim_snapshot.PART not in parts or fcu_snapshot.PART not in parts:
+            raise snap.SnapshotError(f"{what}: lacks the sim or the fcu part")
+        plant_before = self.plant.__getstate__(), self.k
+        self.k = sim_snapshot.restore(parts[sim_snapshot.PART], self.plant, what)
+        try:
+            fcu_snapshot.restore(parts[fcu_snapshot.PART], self.fw, self.sched, what)
+        except snap.SnapshotError:
+            self.plant.__setstate__(plant_before[0])
+            self.k = plant_before[1]
+            raise
+        t = self.plant.time_us
+        self.sim_rows = [r for r in self.sim_rows if r[0] <= t]
+        self.fcu_rows = [r for r in self.fcu_rows if r[0] < t]
+        return t
+
+    def reset(self) -> int:
+        """Back to the state just after construction."""
+        return self.restore(self._start)
 
     # -- inputs from "outside" (the scenario), through the fcu's own command handlers --------
     def command(self, command: int, *params, int_frame: int | None = None) -> int:

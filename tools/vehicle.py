@@ -16,24 +16,36 @@ README). Disturbances for scenarios: COMMAND_LONG SIM_DISTURB_CMD (iolib.wire).
 
 Pausing never changes a flight: the sim is the clock, and a paused lockstep vehicle
 simply does not advance, so a run stepped in pieces is identical to an uninterrupted one.
+
+Snapshots: `snapshot(path)` saves the complete state of both processes at the current
+(paused) step into one file, `restore(path)` continues from such a file (this vehicle's or
+another's of the same airframe, or a MilVehicle's), `reset()` goes back to the state just
+after start; all three over COMMAND_LONG SNAPSHOT_CMD (iolib.wire), in the vehicle's own
+state directory (a private one per SimVehicle). The step logs are cut back to the restored
+time, so they hold the history of the vehicle as it now stands.
 """
 
 from __future__ import annotations
 
 import math
 import os
+import shutil
+import tempfile
 import time
 
 os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil  # noqa: E402
 
+from fcuemu.iolib import snapshot as snap  # noqa: E402
 from fcuemu.iolib.wire import (DISTURB_FAULT, DISTURB_WIND, LINK_CONTROL_CMD, SIM_CONTROL_CMD,  # noqa: E402
-                               SIM_DISTURB_CMD, SIM_PAUSE, SIM_RUN, SIM_STEP)
+                               SIM_DISTURB_CMD, SIM_PAUSE, SIM_RUN, SIM_STEP, SNAPSHOT_CMD, SNAPSHOT_LOAD,
+                               SNAPSHOT_RESET, SNAPSHOT_SAVE)
 
 from .launcher import ProcessGroup  # noqa: E402
 from .vehicle_spec import VehicleSpec, start_vehicle  # noqa: E402
 
 CLIENT_SYSID, CLIENT_COMPID = 250, 191
+RESTORE_SLOT = 999_999  # where restore(path) puts the file it loads
 m = mavutil.mavlink
 _EARTH_R = 6378137.0
 
@@ -81,6 +93,9 @@ class SimVehicle:
         self.paused = start_paused
         self.sysid = None
         self._texts: list = []
+        self._own_state_dir = None
+        if self.spec.state_dir is None:  # a private state directory, gone with the vehicle
+            self.spec.state_dir = self._own_state_dir = tempfile.mkdtemp(prefix="fcuemu-state-")
 
     # -- life cycle -----------------------------------------------------------------
     def __enter__(self) -> "SimVehicle":
@@ -114,6 +129,8 @@ class SimVehicle:
             self.conn.close()
             self.conn = None
         self.group.stop()
+        if self._own_state_dir is not None:
+            shutil.rmtree(self._own_state_dir, ignore_errors=True)
 
     def check_alive(self) -> None:
         failure = self.group.poll_failure()
@@ -244,6 +261,51 @@ class SimVehicle:
                 raise VehicleError(f"condition not met within {timeout_s} s of vehicle time")
             self.step(min(chunk_periods, max(1, (end - self.time_us) // self.period_us)))
         return self.time_s
+
+    # -- snapshots ------------------------------------------------------------------------------
+    def _snapshot_cmd(self, action: int, slot: int = 0) -> int:
+        n_texts = len(self._texts)
+        result = self.command(SNAPSHOT_CMD, action, float(slot), timeout_s=10.0)
+        if result != m.MAV_RESULT_ACCEPTED:
+            said = [t for _, _, t in self._texts[n_texts:]]
+            raise VehicleError(said[-1] if said else f"snapshot action {action} refused: MAV_RESULT {result}")
+        return self._last_ack.result_param2 * 1000
+
+    def snapshot(self, path: str | None = None, slot: int = 0) -> str:
+        """Save the complete state now into slot `slot` of the vehicle's state directory; with
+        `path`, also to that file. Returns the file's path."""
+        t_us = self._snapshot_cmd(SNAPSHOT_SAVE, slot)
+        if self.paused:
+            self.time_us = t_us
+        src = snap.slot_path(self.spec.state_dir, slot)
+        if path is None:
+            return src
+        with open(src, "rb") as f:
+            meta, parts = snap.unpack(f.read(), src)
+        snap.write(path, meta, parts)
+        return path
+
+    def restore(self, source) -> float:
+        """Continue from a snapshot: a file path, or a slot number of this vehicle's. A file is
+        checked here first (format, integrity, airframe); anything wrong raises SnapshotError or
+        VehicleError with one line, and the vehicle is unchanged. Paused at the snapshot's time,
+        which is returned (s)."""
+        slot = source
+        if not isinstance(source, int):
+            from fcuemu.sim.airframe import load_airframe
+
+            meta, parts = snap.read(source)
+            snap.check_airframe(meta, load_airframe(self.spec.airframe).name, source)
+            slot = RESTORE_SLOT
+            snap.write(snap.slot_path(self.spec.state_dir, slot), meta, parts)
+        self.time_us = self._snapshot_cmd(SNAPSHOT_LOAD, slot)
+        self.paused = True
+        return self.time_s
+
+    def reset(self) -> None:
+        """Back to the state just after start (vehicle time 0, paused)."""
+        self.time_us = self._snapshot_cmd(SNAPSHOT_RESET)
+        self.paused = True
 
     # -- disturbances -------------------------------------------------------------------------
     def set_wind(self, wind_ned_m_s, gust_std_m_s: float = 0.0) -> None:

@@ -53,6 +53,7 @@ class VehicleSpec:
     gcs_serial_baud: int | None = None  # the GCS link over a vserial pair at this baud (radio emulation: sik)
     signing_key: str | None = None
     signing_file: str | None = None
+    state_dir: str | None = None  # snapshot slots, shared by sim and fcu (default: theirs per system id)
 
 
 def fcu_defaults_file(spec: VehicleSpec, directory: str) -> str:
@@ -88,6 +89,8 @@ def sim_argv(spec: VehicleSpec, hil: str | None) -> list[str]:
         a += ["--log-dir", spec.log_dir]
     if spec.start_paused:
         a.append("--start-paused")
+    if spec.state_dir:
+        a += ["--state-dir", spec.state_dir]
     if spec.truth:
         a += ["--truth-rate", "250"]
     return a
@@ -105,6 +108,8 @@ def fcu_argv(spec: VehicleSpec, instance: int, hil: str, defaults: str) -> list[
         a += ["--mavlink", url]
     if spec.log_dir:
         a += ["--log-dir", spec.log_dir]
+    if spec.state_dir:
+        a += ["--state-dir", spec.state_dir]
     if spec.realtime:
         a.append("--realtime")
     if spec.truth:

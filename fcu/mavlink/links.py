@@ -59,7 +59,11 @@ class Links:
 
     def __init__(self, endpoints, *, clock_us, statustext, onboard_links=("api",),
                  link_config: LinkConfig | None = None):
-        self.clock_us = clock_us  # vehicle time, us
+        self._vehicle_us = clock_us
+        # The links' clock: vehicle time, plus what restores took back (time_jump), so that a
+        # radio's timeline never runs backwards.
+        self.clock_offset_us = 0
+        self.clock_us = lambda: self._vehicle_us() + self.clock_offset_us
         self.statustext = statustext
         self.links = [LinkState(ep, ONBOARD_RATES if ep.name in onboard_links else NORMAL_RATES) for ep in endpoints]
         self.by_ep = {ls.ep: ls for ls in self.links}
@@ -152,8 +156,17 @@ class Links:
             self.update_rates(ls)  # signed frames are larger
         self.statustext(6 if applied else 4, text)
 
+    def time_jump(self, old_us: int, t_us: int) -> None:
+        """Vehicle time went from old_us to t_us (a restore): every stream is due at once; the
+        links' clock keeps running forward (what is on its way over a radio still arrives)."""
+        self.clock_offset_us += max(0, old_us - t_us)
+        for ls in self.links:
+            ls.next_us = dict.fromkeys(ls.next_us, t_us)
+            ls.next_any_us = t_us
+
     def pump_emulated(self, t_us: int, handle) -> None:
         """Advance every emulated link to vehicle time t_us; hand what reached the vehicle to `handle(ep, msgs)`."""
+        t_us += self.clock_offset_us
         for ls in self.emulated:
             data = ls.emu.pump(t_us)
             if data:

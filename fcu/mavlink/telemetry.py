@@ -77,6 +77,11 @@ class Telemetry:
             ls.ep.send(hb)
             ls.last_heartbeat_wall = now
 
+    def time_jump(self) -> None:
+        """After a restore: home and the mission state go out again at the next tick."""
+        self._home = None
+        self._mission_state = None
+
     def mission_current(self):
         return STREAMS["MISSION_CURRENT"].build(self)
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import time
 
-from fcuemu.iolib.wire import SIM_COMMANDS, SIM_CONTROL_CMD, SIM_STEP
+from fcuemu.iolib.wire import SIM_COMMANDS, SIM_CONTROL_CMD, SIM_STEP, SNAPSHOT_CMD
 
 from ..commander.result import ACCEPTED, DENIED, IN_PROGRESS, UNSUPPORTED, CommandResult
 from ..topics import ManualControl
@@ -46,6 +46,7 @@ class VehicleInterface:
         self.missions = MissionServer(fw.mission, self.statustext, self.telemetry.mission_current)
         self.offboard = OffboardHandler(fw, self.statustext)
         self._sim_requests: list = []  # (endpoint, (sysid, compid), command) awaiting the sim's ack
+        self.snapshots = None  # the SnapshotService (snapshots.py), when the process offers them
         self._recent: dict = {}  # (src, command) -> (wall time, CommandResult)
         self.handlers = {
             "HEARTBEAT": self._on_heartbeat,
@@ -174,6 +175,9 @@ class VehicleInterface:
         if c.command in SIM_COMMANDS:
             self._relay_sim_control(ep, c, src)
             return
+        if c.command == SNAPSHOT_CMD and self.snapshots is not None:
+            self.snapshots.command(ep, c, src)
+            return
         t_us = self.fw.time_us
         if c.command in commands.HANDLERS:
             result = commands.HANDLERS[c.command](self.fw, c, t_us)
@@ -188,6 +192,21 @@ class VehicleInterface:
         if result.code != ACCEPTED and result.reason:
             self.statustext(2 if result.code == DENIED else 4, result.reason)
         self.flush_events()
+
+    def finish_command(self, ep, src, command: int, result: CommandResult, param2: int = 0) -> None:
+        """The final answer to a command that took a while (snapshots): ack, remember, say why not."""
+        self._recent[(src, command)] = (time.monotonic(), result)
+        self._ack(ep, command, result.code, src, 0, param2)
+        if result.code != ACCEPTED and result.reason:
+            self.statustext(2 if result.code == DENIED else 4, result.reason)
+        self.flush_events()
+
+    def time_jump(self, old_us: int) -> None:
+        """Vehicle time jumped from old_us (a snapshot restored): restart every stream at the new
+        time, send the vehicle's state again (heartbeat at once; home and mission state at the next tick)."""
+        self.links.time_jump(old_us, self.fw.time_us)
+        self.telemetry.time_jump()
+        self.send_heartbeats()
 
     # -- time control relay -------------------------------------------------------------
     def _relay_sim_control(self, ep, c, src) -> None:

@@ -110,6 +110,19 @@ class ParamRegistry:
         self._path: str | None = None
         self.version = 0  # bumped on every change; cheap "did anything change" check for tasks
 
+    # -- snapshots: the values, not the process's wiring (listeners, the bound file) ------------
+    _WIRING = ("_listeners", "_path")
+
+    def __getstate__(self) -> dict:
+        return {k: v for k, v in self.__dict__.items() if k not in self._WIRING}
+
+    def __setstate__(self, state: dict) -> None:
+        wiring = {k: self.__dict__.get(k) for k in self._WIRING}  # a live registry keeps its own
+        self.__dict__.clear()
+        self.__dict__.update(state)
+        self._listeners = wiring["_listeners"] or []
+        self._path = wiring["_path"]
+
     # -- lookup -------------------------------------------------------------
     def __len__(self) -> int:
         return len(self._names)
