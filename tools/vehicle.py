@@ -166,9 +166,22 @@ class SimVehicle:
                 continue
             mtype = msg.get_type()
             if mtype == "STATUSTEXT":
-                self._texts.append((self.time_us / 1e6, msg.severity, msg.text))
+                self._on_text(msg)
             if mtype in types and (condition is None or condition(msg)):
                 return msg
+
+    def _on_text(self, msg) -> None:
+        """A STATUSTEXT, or a chunk of a long one (MAVLink 2 id / chunk_seq: a chunk of under 50
+        characters ends it)."""
+        text = msg.text
+        if getattr(msg, "id", 0):
+            self._chunks = getattr(self, "_chunks", {})
+            parts = self._chunks.setdefault(msg.id, [])
+            parts.append(text)
+            if len(text) >= 50:
+                return
+            text = "".join(self._chunks.pop(msg.id))
+        self._texts.append((self.time_us / 1e6, msg.severity, text))
 
     def texts(self) -> list:
         """STATUSTEXTs received so far: (vehicle time s when seen, severity, text)."""

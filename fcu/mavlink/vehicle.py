@@ -196,10 +196,10 @@ class VehicleInterface:
     def finish_command(self, ep, src, command: int, result: CommandResult, param2: int = 0) -> None:
         """The final answer to a command that took a while (snapshots): ack, remember, say why not."""
         self._recent[(src, command)] = (time.monotonic(), result)
-        self._ack(ep, command, result.code, src, 0, param2)
-        if result.code != ACCEPTED and result.reason:
+        if result.code != ACCEPTED and result.reason:  # the reason first: a client may stop at the ack
             self.statustext(2 if result.code == DENIED else 4, result.reason)
         self.flush_events()
+        self._ack(ep, command, result.code, src, 0, param2)
 
     def time_jump(self, old_us: int) -> None:
         """Vehicle time jumped from old_us (a snapshot restored): restart every stream at the new
