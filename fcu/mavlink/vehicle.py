@@ -202,11 +202,13 @@ class VehicleInterface:
         self._ack(ep, command, result.code, src, 0, param2)
 
     def time_jump(self, old_us: int) -> None:
-        """Vehicle time jumped from old_us (a snapshot restored): restart every stream at the new
-        time, send the vehicle's state again (heartbeat at once; home and mission state at the next tick)."""
+        """Vehicle time jumped from old_us (a snapshot restored): every stream restarts at the new
+        time and goes out once at once (HEARTBEAT first, home, mission state), so that clients see
+        the restored vehicle even while it stands paused."""
         self.links.time_jump(old_us, self.fw.time_us)
         self.telemetry.time_jump()
         self.send_heartbeats()
+        self.telemetry.task(self.fw.time_us)
 
     # -- time control relay -------------------------------------------------------------
     def _relay_sim_control(self, ep, c, src) -> None:
