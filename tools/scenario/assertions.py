@@ -30,7 +30,7 @@ def signals(run) -> dict:
     """Every named signal of a RunLog, as numpy arrays of one length."""
     sim, fcu, ref = run.sim, run.fcu, run.ref
     n = min(len(sim["t_us"]), len(fcu["t_us"]))
-    out = {"t": sim["t_us"][:n] / 1e6}
+    out = {"t": (sim["t_us"][:n] - getattr(run, "t0_us", 0)) / 1e6}  # scenario time (from a snapshot's)
     for c, v in sim.items():
         if c != "t_us":
             out[c] = v[:n]

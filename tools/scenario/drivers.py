@@ -1,6 +1,6 @@
 """The two ways to fly a scenario: MIL (firmware core + plant in-process) and PIL (the processes).
 
-Both expose the same small interface the runner uses: run_to, command, command_int,
+Both expose the same small interface the runner uses: run_to, start_from, command, command_int,
 set_param, offboard_local, upload_mission, set_wind, set_fault, logs, texts. Inputs are
 quantized as MAVLink carries them in both (float32 parameters and setpoints, integer
 mission coordinates), so MIL sees exactly what PIL's firmware receives.
@@ -42,6 +42,10 @@ class MilDriver:
 
     def run_to(self, t_us: int) -> None:
         self.v.run_to(t_us)
+
+    def start_from(self, path: str) -> int:
+        """Restore a snapshot; its vehicle time (us)."""
+        return self.v.restore(path)
 
     def command(self, cmd: int, *params) -> int:
         return self.v.command(cmd, *params)
@@ -109,6 +113,10 @@ class PilDriver:
 
     def run_to(self, t_us: int) -> None:
         self.v.run_to(t_us)
+
+    def start_from(self, path: str) -> int:
+        """Restore a snapshot; its vehicle time (us)."""
+        return int(round(self.v.restore(path) * 1e6))
 
     def command(self, cmd: int, *params) -> int:
         return self.v.command(cmd, *params)

@@ -22,6 +22,13 @@
     max_deviation = 0.1
     [tolerances]                    # PIL: per signal group, see tools/pil/compare.py
     position = { abs = 1e-4 }
+    start_from = "hover-10m.fcuemu-snapshot"   # optional: start from a snapshot (path relative to this file)
+
+A scenario with `start_from` starts in the snapshot's state (in the air, mid-mission, ...): its
+times (events, duration_s, assertion windows) count from the snapshot's time; [params] and
+wind_ned_m_s / gust_std_m_s, where given, apply right after the restore; seed, home, noise,
+controller and preset are the snapshot's and may not be given. The airframe must be the
+snapshot's (checked when the file is read).
 
 Actions and their fields:
   arm, disarm (force = false), takeoff (alt_m = MIS_TAKEOFF_ALT), land, rtl, hold,
@@ -97,6 +104,8 @@ class Scenario:
     tolerances: dict = field(default_factory=dict)
     description: str = ""
     path: str = ""
+    start_from: str = ""  # a snapshot file (absolute path once parsed)
+    given: frozenset = frozenset()  # the keys the file gave (start_from: what applies after the restore)
 
     @property
     def duration_us(self) -> int:
@@ -145,7 +154,7 @@ def parse(raw: dict, path: str = "<scenario>") -> Scenario:
         raise ScenarioError(f"{path}: {msg}")
 
     known = {"name", "description", "airframe", "controller", "preset", "duration_s", "seed", "home", "noise",
-             "wind_ned_m_s", "gust_std_m_s", "params", "events", "assert", "tolerances"}
+             "wind_ned_m_s", "gust_std_m_s", "params", "events", "assert", "tolerances", "start_from"}
     unknown = set(raw) - known
     if unknown:
         fail(f"unknown keys {sorted(unknown)}")
@@ -163,6 +172,9 @@ def parse(raw: dict, path: str = "<scenario>") -> Scenario:
                   path=path)
     if len(sc.home) != 3 or len(sc.wind_ned_m_s) != 3:
         fail("home and wind_ned_m_s need three numbers")
+    sc.given = frozenset(raw)
+    if "start_from" in raw:
+        sc.start_from = _snapshot_file(sc, str(raw["start_from"]), path, fail)
     if sc.duration_s <= 0:
         fail("duration_s must be positive")
     for i, ev in enumerate(raw.get("events", [])):
@@ -190,3 +202,26 @@ def parse(raw: dict, path: str = "<scenario>") -> Scenario:
                                        float(a["step_t"]) if "step_t" in a else None,
                                        a.get("name", ""), float(a.get("settle_band_pct", 2.0))))
     return sc
+
+
+SNAPSHOT_OWNS = ("seed", "home", "noise", "controller", "preset")  # with start_from: the snapshot's
+
+
+def _snapshot_file(sc: Scenario, name: str, path: str, fail) -> str:
+    """start_from: the snapshot file (relative to the scenario's directory, else as given), checked
+    now: readable, an intact fcuemu snapshot of this airframe."""
+    from fcuemu.iolib import snapshot as snap
+
+    from fcuemu.sim.airframe import AirframeError, load_airframe
+
+    clash = sorted(set(SNAPSHOT_OWNS) & sc.given)
+    if clash:
+        fail(f"start_from: {', '.join(clash)} come(s) from the snapshot; remove {', '.join(clash)}")
+    here = os.path.join(os.path.dirname(os.path.abspath(path)), name)
+    found = here if os.path.exists(here) or os.path.isabs(name) else os.path.abspath(name)
+    try:
+        meta, _ = snap.read(found)
+        snap.check_airframe(meta, load_airframe(sc.airframe).name, f"start_from {found}")
+    except (snap.SnapshotError, AirframeError) as e:
+        fail(str(e))
+    return found

@@ -5,12 +5,15 @@ trajectory is active, to every 100 ms boundary, where it re-sends the setpoint a
 companion computer would stream it), applies what is due there, and at the end collects the
 step logs. Because both drivers apply inputs at the same vehicle times, through the same
 firmware translation code, MIL and PIL runs are comparable sample by sample.
+
+A scenario with `start_from` first restores its snapshot (`driver.start_from`); its times then
+count from the snapshot's time t0, and its [params] and wind, where given, apply at t0.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -37,6 +40,7 @@ class RunLog:
     ref: dict
     command_results: list = field(default_factory=list)  # (t_s, action, MAV_RESULT)
     texts: list = field(default_factory=list)
+    t0_us: int = 0  # the vehicle time the scenario's times count from (a snapshot's)
 
 
 def ned_to_global(home, ned):
@@ -163,9 +167,21 @@ class ScenarioRunner:
         return out
 
     # -- the run ---------------------------------------------------------------------------------
+    def _start_from(self) -> int:
+        """Restore the scenario's snapshot; set what the scenario gives on top of it. Returns t0."""
+        sc, d = self.sc, self.d
+        t0 = d.start_from(sc.start_from)
+        if "params" in sc.given:
+            for name, value in sc.params.items():
+                d.set_param(name, value)
+        if sc.given & {"wind_ned_m_s", "gust_std_m_s"}:
+            d.set_wind(sc.wind_ned_m_s, sc.gust_std_m_s)
+        return t0
+
     def run(self) -> RunLog:
-        end = self.sc.duration_us
-        events = list(self.sc.events)
+        t0 = self._start_from() if self.sc.start_from else 0
+        end = t0 + self.sc.duration_us
+        events = [replace(ev, t_us=ev.t_us + t0) for ev in self.sc.events]
         i = 0
         next_stream = None
         while True:
@@ -191,7 +207,7 @@ class ScenarioRunner:
             if t >= end and i >= len(events):
                 break
         sim, fcu = self.d.logs()
-        return RunLog(sim, fcu, self._reference_arrays(sim), self.results, self.d.texts())
+        return RunLog(sim, fcu, self._reference_arrays(sim), self.results, self.d.texts(), t0)
 
     def _reference_arrays(self, sim) -> dict:
         """The streamed reference held between updates, sampled at the sim's step times."""
