@@ -25,6 +25,7 @@ from .commands.cmd_mission import (cmd_mission_clear, cmd_mission_download, cmd_
 from .commands.cmd_params import (cmd_param_diff, cmd_param_get, cmd_param_list, cmd_param_load, cmd_param_save,
                                   cmd_param_set)
 from .commands.cmd_signing import cmd_signing_disable, cmd_signing_key, cmd_signing_setup
+from .commands.cmd_snapshot import cmd_snapshot_load, cmd_snapshot_reset, cmd_snapshot_save
 from .commands.cmd_status import cmd_link, cmd_status, cmd_vehicles, cmd_wait, cmd_watch
 from .commands.dispatch import command_label, run_parsed
 from .commands.shell import Shell
@@ -170,6 +171,18 @@ def build_parser() -> Parser:
     x = _add(psub, "diff", cmd_param_diff, c, "compare the vehicle with a parameter file (exit 1 if they differ)")
     x.add_argument("file", metavar="FILE")
 
+    sn = _add(sub, "snapshot", None, c, "lockstep fcuemu vehicles: save / load the complete state, reset to the start")
+    snsub = sn.add_subparsers(dest="snapshot_command", metavar="ACTION", parser_class=Parser)
+    snsub.required = True
+    for name, fn, text in (("save", cmd_snapshot_save, "save the state now into a slot (and to FILE)"),
+                           ("load", cmd_snapshot_load, "continue from FILE or a slot (paused there)")):
+        x = _add(snsub, name, fn, c, text)
+        x.add_argument("file", nargs="?", metavar="FILE", help="a snapshot file on this machine")
+        x.add_argument("--slot", type=int, default=0 if name == "save" else None, metavar="N",
+                       help="the vehicle's slot" + (" (default 0)" if name == "save" else ""))
+        x.add_argument("--state-dir", default=None, metavar="DIR",
+                       help="the vehicle's state directory (default: fcuemu's for its system id)")
+    _add(snsub, "reset", cmd_snapshot_reset, c, "back to the state just after start (paused)")
     x = _add(sub, "link", cmd_link, c, "link quality: message rates, packet loss, round-trip time")
     x.add_argument("--duration", type=float, default=3.0, metavar="S", help="measuring time (default 3 s)")
     sg = _add(sub, "signing", None, c, "MAVLink 2 signing: setup / key / disable (authentication, not encryption)")

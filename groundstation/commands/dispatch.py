@@ -18,7 +18,7 @@ NO_VEHICLE = {"log", "plot", "vehicles"}
 
 def command_label(a) -> str:
     parts = [a.command]
-    for k in ("mission_command", "param_command", "signing_command"):
+    for k in ("mission_command", "param_command", "signing_command", "snapshot_command"):
         v = getattr(a, k, None)
         if v:
             parts.append(v)

@@ -13,6 +13,7 @@ COMMAND_TREE = {
     "mission": ["upload", "download", "clear", "start", "status"],
     "signing": ["setup", "key", "disable"],
     "param": ["list", "get", "set", "save", "load", "diff"],
+    "snapshot": ["save", "load", "reset"],
 }
 
 

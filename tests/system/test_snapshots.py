@@ -128,3 +128,23 @@ def test_reset_and_bad_files_leave_the_vehicle_as_it_was(tmp_path):
         assert v.status()["armed"]
     finally:
         d.stop()
+
+
+def test_gcs_snapshot_save_load_reset(vehicle_factory, tmp_path):
+    from .test_gcs_cli import gcs, ok, url_of
+
+    v = vehicle_factory(speed=3.0)
+    url = url_of(v)
+    _, out, _, doc = ok(gcs(url, "snapshot", "save", str(tmp_path / "a.snap"), tmp=tmp_path, json_doc=True,
+                            sysid=v.sysid))
+    assert doc["slot"] == 0 and doc["time_s"] > 0 and os.path.exists(tmp_path / "a.snap")
+    _, out, _ = ok(gcs(url, "snapshot", "load", str(tmp_path / "a.snap"), tmp=tmp_path, sysid=v.sysid))
+    assert out.startswith(f"restored t = {doc['time_s']:.3f} s (paused)")
+    (tmp_path / "bad.snap").write_bytes(b"not a snapshot")
+    rc, out, err = gcs(url, "snapshot", "load", str(tmp_path / "bad.snap"), tmp=tmp_path, sysid=v.sysid)
+    assert rc == 5 and "not an fcuemu snapshot" in err and len(err.strip().splitlines()) == 1
+    MilVehicle("seed001").snapshot(str(tmp_path / "other.snap"))
+    rc, out, err = gcs(url, "snapshot", "load", str(tmp_path / "other.snap"), tmp=tmp_path, sysid=v.sysid)
+    assert rc == 1 and "seed001" in err, err
+    _, out, _ = ok(gcs(url, "snapshot", "reset", tmp=tmp_path, sysid=v.sysid))
+    assert out.startswith("reset to the start (t = 0.000 s, paused)")
