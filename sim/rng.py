@@ -26,6 +26,19 @@ class NormalStream:
         self._buf: list[float] = []
         self._i = 0
 
+    # Snapshots: the generator and the draws not yet handed out (as one float64 block, not a list).
+    def __getstate__(self):
+        from array import array
+
+        return {"gen": self._gen, "rest": array("d", self._buf[self._i:]).tobytes(), "batch": self._batch}
+
+    def __setstate__(self, state) -> None:
+        from array import array
+
+        rest = array("d")
+        rest.frombytes(state["rest"])
+        self._gen, self._batch, self._buf, self._i = state["gen"], state["batch"], rest.tolist(), 0
+
     def normal(self) -> float:
         i = self._i
         if i >= len(self._buf):

@@ -110,18 +110,25 @@ class ParamRegistry:
         self._path: str | None = None
         self.version = 0  # bumped on every change; cheap "did anything change" check for tasks
 
-    # -- snapshots: the values, not the process's wiring (listeners, the bound file) ------------
+    # -- snapshots: the values, not the process's wiring (listeners, the bound file) nor the
+    # definitions (code, the same in every process of this version) ------------------------------
     _WIRING = ("_listeners", "_path")
+    _STATIC = ("defs", "_names", "_index")
 
     def __getstate__(self) -> dict:
-        return {k: v for k, v in self.__dict__.items() if k not in self._WIRING}
+        return {k: v for k, v in self.__dict__.items() if k not in self._WIRING + self._STATIC}
 
     def __setstate__(self, state: dict) -> None:
-        wiring = {k: self.__dict__.get(k) for k in self._WIRING}  # a live registry keeps its own
+        live = {k: self.__dict__.get(k) for k in self._WIRING + self._STATIC}  # a live registry keeps its own
+        if live["defs"] is None:  # a new object: the definitions of this version
+            defs = all_definitions()
+            live["defs"] = {n: defs[n] for n in sorted(state["_values"]) if n in defs}
+            live["_names"] = list(live["defs"])
+            live["_index"] = {n: i for i, n in enumerate(live["_names"])}
         self.__dict__.clear()
         self.__dict__.update(state)
-        self._listeners = wiring["_listeners"] or []
-        self._path = wiring["_path"]
+        self.__dict__.update(live)
+        self._listeners = live["_listeners"] or []
 
     # -- lookup -------------------------------------------------------------
     def __len__(self) -> int:

@@ -79,7 +79,8 @@ class Campaign:
                 varied = {**point, **draws[s]}
                 spec = build_run(self, {**self.overrides, **varied})
                 digest = hashlib.sha256(_canonical({k: spec[k] for k in ("scenario", "airframe", "mode", "metrics",
-                                                                          "firmware_params")}).encode())
+                                                                          "firmware_params", "start_from_sha256")
+                                                    if k in spec}).encode())
                 run_id = f"{index:05d}-{digest.hexdigest()[:8]}"
                 spec.update(run_id=run_id, index=index, varied=varied, campaign=self.name)
                 out.append(RunSpec(run_id, index, g, s, varied, spec))
@@ -93,8 +94,9 @@ def _canonical(obj) -> str:
 def build_run(c: Campaign, assignments: dict) -> dict:
     """The self-contained run description: resolved scenario raw document, airframe document, metrics."""
     sc = copy.deepcopy(c.base)
-    sc.setdefault("wind_ned_m_s", [0.0, 0.0, 0.0])
-    sc.setdefault("home", list(scenario_format.Scenario.home))
+    if "start_from" not in sc:  # from a snapshot, home and wind are the snapshot's unless given
+        sc.setdefault("wind_ned_m_s", [0.0, 0.0, 0.0])
+        sc.setdefault("home", list(scenario_format.Scenario.home))
     af_choice = sc.get("airframe", "luukkonen")
     if "airframe" in assignments:
         af_choice = airframe_value(c.path, assignments["airframe"])
@@ -109,7 +111,7 @@ def build_run(c: Campaign, assignments: dict) -> dict:
                                                                                    ".".join(parts[1:]))
         node[key] = copy.deepcopy(v)
     if "wind.speed_m_s" in assignments or "wind.from_deg" in assignments:
-        wind = [float(x) for x in sc["wind_ned_m_s"]]
+        wind = [float(x) for x in sc.get("wind_ned_m_s", (0.0, 0.0, 0.0))]
         speed0 = math.hypot(wind[0], wind[1])
         from0 = math.degrees(math.atan2(-wind[1], -wind[0])) if speed0 > 0 else 0.0
         speed = float(assignments.get("wind.speed_m_s", speed0))
@@ -141,7 +143,11 @@ def build_run(c: Campaign, assignments: dict) -> dict:
         sc["airframe"] = str(af_choice)
     # Nominal firmware configuration: parameters the user set explicitly still win.
     firmware_params = {k: v for k, v in firmware_params.items() if k not in sc.get("params", {})}
-    scenario_format.parse({**sc, "airframe": sc["airframe"]}, c.scenario_path)  # validates
-    return {"scenario": sc, "airframe": airframe, "firmware_params": firmware_params, "mode": c.mode,
-            "metrics": copy.deepcopy(c.metrics), "steps": c.steps, "timeout_s": c.timeout_s,
-            "scenario_path": c.scenario_path}
+    parsed = scenario_format.parse({**sc, "airframe": sc["airframe"]}, c.scenario_path)  # validates
+    out = {"scenario": sc, "airframe": airframe, "firmware_params": firmware_params, "mode": c.mode,
+           "metrics": copy.deepcopy(c.metrics), "steps": c.steps, "timeout_s": c.timeout_s,
+           "scenario_path": c.scenario_path}
+    if parsed.start_from:  # the runs fan out from a snapshot: its contents decide the results too
+        with open(parsed.start_from, "rb") as f:
+            out["start_from_sha256"] = hashlib.sha256(f.read()).hexdigest()
+    return out
