@@ -43,7 +43,8 @@ Paths (in [vary] and [overrides]) name what changes:
   airframe.SECTION.KEY            one value of the airframe file (airframe.body.mass_kg,
                                   airframe.sensors.gyro.noise_std, airframe.rotors.0.x_m)
   noise_scale                     multiplies every sensor noise_std* of the airframe
-  (initial state: the scenario format has no initial-state keys yet; see README.md)
+  (initial state: a scenario with `start_from` fans every run out of that snapshot; seed, home,
+   noise, controller and preset are then the snapshot's and cannot vary)
 
 Distributions:
   grid axes (their product is the grid):  [v1, v2, ...] or { values = [...] },
