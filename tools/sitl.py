@@ -32,6 +32,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--home", default=",".join(str(v) for v in DEFAULT_HOME), help="LAT,LON,ALT_AMSL_M")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--log-dir", default=None, help="write fcu.tlog, fcu_steps.bin, sim_states.bin here")
+    p.add_argument("--state-dir", default=None, metavar="DIR",
+                   help="snapshot slots (gcs snapshot, COMMAND 31013); default: private, per system id")
     p.add_argument("--duration", type=float, default=None, help="vehicle seconds, then stop with a summary")
     p.add_argument("--scenario", default=None, help="fly a built-in scenario (hover, step-z, ...) or a TOML file")
     p.add_argument("--params", default=None, metavar="FILE", help="persistent parameter file")
@@ -67,13 +69,21 @@ def spec_from_args(args) -> VehicleSpec:
         raise SystemExit(f"fcuemu sitl: {e}") from None
     if args.slow_start:
         params.setdefault("COM_FAST_START", "0")
+    if args.state_dir:
+        from fcuemu.iolib.snapshot import SnapshotError, ensure_state_dir
+
+        try:
+            ensure_state_dir(args.state_dir)
+        except (SnapshotError, OSError) as e:
+            raise SystemExit(f"fcuemu sitl: --state-dir {args.state_dir}: {e}") from None
     return VehicleSpec(airframe=args.airframe, instance=args.instance, seed=args.seed, speed=args.speed,
                         link=args.link, baud=args.baud, home=home, log_dir=args.log_dir, duration_s=args.duration,
                         params_file=args.params, param_set=params, mavlink=list(args.mavlink),
                         realtime=args.realtime, noise=not args.no_noise, wind_ned_m_s=wind,
                         gust_std_m_s=args.gust_std, truth=args.truth, peer_timeout_s=args.peer_timeout,
                         gps_fix_delay_s=8.0 if args.slow_start else 0.0, gcs_link_spec=args.gcs_link,
-                        api_link_spec=args.api_link, gcs_serial_baud=args.gcs_serial, signing_key=args.signing_key)
+                        api_link_spec=args.api_link, gcs_serial_baud=args.gcs_serial, signing_key=args.signing_key,
+                        state_dir=args.state_dir)
 
 
 def print_connect_info(v) -> None:
