@@ -93,8 +93,10 @@ def read(path: str) -> tuple[dict, dict]:
     return unpack(data, path)
 
 
-def write(path: str, meta: dict, parts: dict) -> None:
-    atomic_write(path, pack(meta, parts), mode=0o600)
+def write(path: str, meta: dict, parts: dict, durable: bool = True) -> None:
+    """Atomically (never a torn file), mode 0600; `durable=False` skips the fsync, for a file that
+    is read at once and then dropped (a part on its way to the other process, a slot to load)."""
+    atomic_write(path, pack(meta, parts), mode=0o600, durable=durable)
 
 
 def check_airframe(meta: dict, name: str, what: str = "snapshot", digest: str | None = None) -> None:

@@ -80,7 +80,7 @@ class SimCommands:
                 raise snap.SnapshotError("no state directory (--state-dir)")
             if action == SNAPSHOT_SAVE:
                 snap.write(snap.part_path(self.state_dir, slot, sim_snapshot.PART), sim_snapshot.meta(self.plant),
-                           {sim_snapshot.PART: sim_snapshot.capture(self.plant, self.k)})
+                           {sim_snapshot.PART: sim_snapshot.capture(self.plant, self.k)}, durable=False)
                 return mavlink.MAV_RESULT_ACCEPTED
             path = snap.slot_path(self.state_dir, slot)
             meta, parts = snap.read(path)

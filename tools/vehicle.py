@@ -305,15 +305,20 @@ class SimVehicle:
         which is returned (s)."""
         slot = source
         if not isinstance(source, int):
-            from fcuemu.sim.airframe import load_airframe
-
             meta, parts = snap.read(source)
-            snap.check_airframe(meta, load_airframe(self.spec.airframe).name, source)
+            snap.check_airframe(meta, self._airframe_name(), source)
             slot = RESTORE_SLOT
-            snap.write(snap.slot_path(self.spec.state_dir, slot), meta, parts)
+            snap.write(snap.slot_path(self.spec.state_dir, slot), meta, parts, durable=False)
         self.time_us = self._snapshot_cmd(SNAPSHOT_LOAD, slot)
         self.paused = True
         return self.time_s
+
+    def _airframe_name(self) -> str:
+        if getattr(self, "_airframe", None) is None:
+            from fcuemu.sim.airframe import load_airframe
+
+            self._airframe = load_airframe(self.spec.airframe).name
+        return self._airframe
 
     def reset(self) -> None:
         """Back to the state just after start (vehicle time 0, paused)."""

@@ -57,7 +57,7 @@ def cmd_snapshot_load(s: Session, a) -> dict:
         except snap.SnapshotError as e:
             raise GcsError(EXIT_FILE, str(e)) from None
         slot = LOAD_SLOT if a.slot is None else a.slot
-        snap.write(snap.slot_path(_state_dir(s, a), slot), meta, parts)
+        snap.write(snap.slot_path(_state_dir(s, a), slot), meta, parts, durable=False)
     elif slot is None:
         raise GcsError(EXIT_FILE, "snapshot load: give FILE or --slot N")
     t = _do(s, SNAPSHOT_LOAD, slot, "snapshot load")
