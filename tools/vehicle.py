@@ -16,24 +16,36 @@ README). Disturbances for scenarios: COMMAND_LONG SIM_DISTURB_CMD (iolib.wire).
 
 Pausing never changes a flight: the sim is the clock, and a paused lockstep vehicle
 simply does not advance, so a run stepped in pieces is identical to an uninterrupted one.
+
+Snapshots: `snapshot(path)` saves the complete state of both processes at the current
+(paused) step into one file, `restore(path)` continues from such a file (this vehicle's or
+another's of the same airframe, or a MilVehicle's), `reset()` goes back to the state just
+after start; all three over COMMAND_LONG SNAPSHOT_CMD (iolib.wire), in the vehicle's own
+state directory (a private one per SimVehicle). The step logs are cut back to the restored
+time, so they hold the history of the vehicle as it now stands.
 """
 
 from __future__ import annotations
 
 import math
 import os
+import shutil
+import tempfile
 import time
 
 os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil  # noqa: E402
 
+from fcuemu.iolib import snapshot as snap  # noqa: E402
 from fcuemu.iolib.wire import (DISTURB_FAULT, DISTURB_WIND, FAILURE_TYPES, FAILURE_UNITS,  # noqa: E402
-                               LINK_CONTROL_CMD, SIM_CONTROL_CMD, SIM_DISTURB_CMD, SIM_PAUSE, SIM_RUN, SIM_STEP)
+                               LINK_CONTROL_CMD, SIM_CONTROL_CMD, SIM_DISTURB_CMD, SIM_PAUSE, SIM_RUN, SIM_STEP,
+                               SNAPSHOT_CMD, SNAPSHOT_LOAD, SNAPSHOT_RESET, SNAPSHOT_SAVE)
 
 from .launcher import ProcessGroup  # noqa: E402
 from .vehicle_spec import VehicleSpec, start_vehicle  # noqa: E402
 
 CLIENT_SYSID, CLIENT_COMPID = 250, 191
+RESTORE_SLOT = 999_999  # where restore(path) puts the file it loads
 m = mavutil.mavlink
 _EARTH_R = 6378137.0
 
@@ -88,6 +100,9 @@ class SimVehicle:
         self.paused = start_paused
         self.sysid = None
         self._texts: list = []
+        self._own_state_dir = None
+        if self.spec.state_dir is None:  # a private state directory, gone with the vehicle
+            self.spec.state_dir = self._own_state_dir = tempfile.mkdtemp(prefix="fcuemu-state-")
 
     # -- life cycle -----------------------------------------------------------------
     def __enter__(self) -> "SimVehicle":
@@ -121,6 +136,8 @@ class SimVehicle:
             self.conn.close()
             self.conn = None
         self.group.stop()
+        if self._own_state_dir is not None:
+            shutil.rmtree(self._own_state_dir, ignore_errors=True)
 
     def check_alive(self) -> None:
         failure = self.group.poll_failure()
@@ -156,9 +173,22 @@ class SimVehicle:
                 continue
             mtype = msg.get_type()
             if mtype == "STATUSTEXT":
-                self._texts.append((self.time_us / 1e6, msg.severity, msg.text))
+                self._on_text(msg)
             if mtype in types and (condition is None or condition(msg)):
                 return msg
+
+    def _on_text(self, msg) -> None:
+        """A STATUSTEXT, or a chunk of a long one (MAVLink 2 id / chunk_seq: a chunk of under 50
+        characters ends it)."""
+        text = msg.text
+        if getattr(msg, "id", 0):
+            self._chunks = getattr(self, "_chunks", {})
+            parts = self._chunks.setdefault(msg.id, [])
+            parts.append(text)
+            if len(text) >= 50:
+                return
+            text = "".join(self._chunks.pop(msg.id))
+        self._texts.append((self.time_us / 1e6, msg.severity, text))
 
     def texts(self) -> list:
         """STATUSTEXTs received so far: (vehicle time s when seen, severity, text)."""
@@ -225,7 +255,7 @@ class SimVehicle:
         self.paused = True
         self.time_us += n * self.period_us
         reported_ms = self._last_ack.result_param2
-        if abs(reported_ms * 1000 - self.time_us) >= 1000:
+        if reported_ms * 1000 != self.time_us:  # pause and step are exact (sim/commands.py)
             raise VehicleError(f"vehicle time {reported_ms} ms, expected {self.time_us / 1000:.0f} ms")
 
     def run_for(self, seconds: float) -> None:
@@ -251,6 +281,56 @@ class SimVehicle:
                 raise VehicleError(f"condition not met within {timeout_s} s of vehicle time")
             self.step(min(chunk_periods, max(1, (end - self.time_us) // self.period_us)))
         return self.time_s
+
+    # -- snapshots ------------------------------------------------------------------------------
+    def _snapshot_cmd(self, action: int, slot: int = 0) -> int:
+        n_texts = len(self._texts)
+        result = self.command(SNAPSHOT_CMD, action, float(slot), timeout_s=10.0)
+        if result != m.MAV_RESULT_ACCEPTED:
+            said = [t for _, _, t in self._texts[n_texts:]]
+            raise VehicleError(said[-1] if said else f"snapshot action {action} refused: MAV_RESULT {result}")
+        return self._last_ack.result_param2 * 1000
+
+    def snapshot(self, path: str | None = None, slot: int = 0) -> str:
+        """Save the complete state now into slot `slot` of the vehicle's state directory; with
+        `path`, also to that file. Returns the file's path."""
+        t_us = self._snapshot_cmd(SNAPSHOT_SAVE, slot)
+        if self.paused:
+            self.time_us = t_us
+        src = snap.slot_path(self.spec.state_dir, slot)
+        if path is None:
+            return src
+        with open(src, "rb") as f:
+            meta, parts = snap.unpack(f.read(), src)
+        snap.write(path, meta, parts)
+        return path
+
+    def restore(self, source) -> float:
+        """Continue from a snapshot: a file path, or a slot number of this vehicle's. A file is
+        checked here first (format, integrity, airframe); anything wrong raises SnapshotError or
+        VehicleError with one line, and the vehicle is unchanged. Paused at the snapshot's time,
+        which is returned (s)."""
+        slot = source
+        if not isinstance(source, int):
+            meta, parts = snap.read(source)
+            snap.check_airframe(meta, self._airframe_name(), source)
+            slot = RESTORE_SLOT
+            snap.write(snap.slot_path(self.spec.state_dir, slot), meta, parts, durable=False)
+        self.time_us = self._snapshot_cmd(SNAPSHOT_LOAD, slot)
+        self.paused = True
+        return self.time_s
+
+    def _airframe_name(self) -> str:
+        if getattr(self, "_airframe", None) is None:
+            from fcuemu.sim.airframe import load_airframe
+
+            self._airframe = load_airframe(self.spec.airframe).name
+        return self._airframe
+
+    def reset(self) -> None:
+        """Back to the state just after start (vehicle time 0, paused)."""
+        self.time_us = self._snapshot_cmd(SNAPSHOT_RESET)
+        self.paused = True
 
     # -- disturbances -------------------------------------------------------------------------
     def set_wind(self, wind_ned_m_s, gust_std_m_s: float = 0.0) -> None:

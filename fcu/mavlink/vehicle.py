@@ -13,7 +13,7 @@ from __future__ import annotations
 import time
 
 from fcuemu.iolib.wire import (DISTURB_FAILURE, SIM_COMMANDS, SIM_CONTROL_CMD, SIM_DISTURB_CMD,
-                               SIM_STEP)
+                               SIM_STEP, SNAPSHOT_CMD)
 
 from ..commander.result import ACCEPTED, DENIED, IN_PROGRESS, UNSUPPORTED, CommandResult
 from ..topics import ManualControl
@@ -52,6 +52,7 @@ class VehicleInterface:
         self.missions = MissionServer(fw.mission, self.statustext, self.telemetry.mission_current, fw.fence, fw.rally)
         self.offboard = OffboardHandler(fw, self.statustext)
         self._sim_requests: list = []  # (endpoint, (sysid, compid), command, sim command, decision) awaiting the sim
+        self.snapshots = None  # the SnapshotService (snapshots.py), when the process offers them
         self._recent: dict = {}  # (src, command) -> (wall time, CommandResult)
         self.handlers = {
             "HEARTBEAT": self._on_heartbeat,
@@ -188,6 +189,9 @@ class VehicleInterface:
         if c.command in SIM_COMMANDS:
             self._relay_sim_control(ep, c, src)
             return
+        if c.command == SNAPSHOT_CMD and self.snapshots is not None:
+            self.snapshots.command(ep, c, src)
+            return
         t_us = self.fw.time_us
         if c.command == INJECT_FAILURE:
             self._inject_failure(ep, c, src)
@@ -205,6 +209,23 @@ class VehicleInterface:
         if result.code != ACCEPTED and result.reason:
             self.statustext(2 if result.code == DENIED else 4, result.reason)
         self.flush_events()
+
+    def finish_command(self, ep, src, command: int, result: CommandResult, param2: int = 0) -> None:
+        """The final answer to a command that took a while (snapshots): ack, remember, say why not."""
+        self._recent[(src, command)] = (time.monotonic(), result)
+        if result.code != ACCEPTED and result.reason:  # the reason first: a client may stop at the ack
+            self.statustext(2 if result.code == DENIED else 4, result.reason)
+        self.flush_events()
+        self._ack(ep, command, result.code, src, 0, param2)
+
+    def time_jump(self, old_us: int) -> None:
+        """Vehicle time jumped from old_us (a snapshot restored): every stream restarts at the new
+        time and goes out once at once (HEARTBEAT first, home, mission state), so that clients see
+        the restored vehicle even while it stands paused."""
+        self.links.time_jump(old_us, self.fw.time_us)
+        self.telemetry.time_jump()
+        self.send_heartbeats()
+        self.telemetry.task(self.fw.time_us)
 
     # -- time control relay -------------------------------------------------------------
     def _relay_sim_control(self, ep, c, src) -> None:

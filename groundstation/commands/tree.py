@@ -15,6 +15,7 @@ COMMAND_TREE = {
     "rally": ["upload", "download", "clear"],
     "signing": ["setup", "key", "disable"],
     "param": ["list", "get", "set", "save", "load", "diff"],
+    "snapshot": ["save", "load", "reset"],
 }
 
 
