@@ -4,7 +4,9 @@ A sensor is judged from its samples alone, as firmware must:
 - no data: no new sample (HIL_SENSOR's fields_updated) for `timeout_s`;
 - stuck: every axis bit-identical for `stuck_samples` samples in a row while the vehicle flies (real
   sensor noise never repeats a float exactly; at rest, a noise-free simulation may, so the count
-  runs only in the air, as PX4's equal-value check would misfire on a noise-free bench);
+  runs only in the air, as PX4's equal-value check would misfire on a noise-free bench, and skips a
+  sample that is exactly zero on every axis: a noise-free gyro in a straight climb reads 0.0, a
+  frozen real one never does);
 - garbage: samples that jump further than the vehicle can move in one sample period (`max_jump`
   on any axis), or that are not finite or outside `norm_range`: a leaky count of such samples
   (+1 each, -0.2 per plausible one) reaching GARBAGE_COUNT flags the sensor until it drains to 0.
@@ -47,7 +49,7 @@ class Validator:
         implausible = False
         if last is not None:
             if v == last:
-                if in_air:  # (on the ground the count waits: a noise-free bench repeats itself)
+                if in_air and any(v):  # (else the count waits: a noise-free bench repeats itself)
                     self.equal += 1
             else:
                 self.equal = 0

@@ -44,6 +44,16 @@ def test_a_sensor_at_rest_on_the_ground_is_not_stuck():
     assert v.fault == ""
 
 
+def test_a_noise_free_gyro_in_a_straight_climb_is_not_stuck():
+    v = Validator("gyro", 0.05, 100, 5.0)
+    for k in range(500):
+        assert v.put(4000 * k, (0.0, 0.0, 0.0), True)  # in the air, exactly still
+    assert v.fault == ""
+    for k in range(500, 620):
+        v.put(4000 * k, (0.0, 1e-3, 0.0), True)  # frozen at a value a still vehicle never reads
+    assert v.fault == "stuck"
+
+
 def test_not_finite_or_out_of_range_is_garbage():
     v = Validator("magnetometer", 0.5, 50, 0.5, (0.05, 1.5))
     for k in range(10):
