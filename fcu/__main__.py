@@ -5,12 +5,13 @@ from __future__ import annotations
 import argparse
 import sys
 
-from fcuemu.iolib.wire import API_BASE_PORT, GCS_PORT, HIL_BASE_PORT
+from fcuemu.iolib import argtypes as at
+from fcuemu.iolib.wire import API_BASE_PORT, GCS_PORT, HIL_BASE_PORT, MAX_INSTANCES
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--instance", type=int, default=0, help=f"N: sysid 1+N, API link to {API_BASE_PORT}+N, HIL {HIL_BASE_PORT}+N")
-    p.add_argument("--sysid", type=int, default=None, help="MAVLink system id (default 1 + instance)")
+    p.add_argument("--instance", type=at.int_range(0, MAX_INSTANCES - 1), default=0, help=f"N: sysid 1+N, API link to {API_BASE_PORT}+N, HIL {HIL_BASE_PORT}+N")
+    p.add_argument("--sysid", type=at.int_range(1, 255), default=None, help="MAVLink system id (default 1 + instance)")
     p.add_argument("--hil", default=None, help=f"link to the sim: udpout:HOST:PORT (default 127.0.0.1:{HIL_BASE_PORT}+N) "
                    "or serial:DEVICE:BAUD")
     p.add_argument("--mavlink", action="append", default=[], metavar="URL[;SPEC]",
@@ -23,7 +24,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "duplex=full' (keys: baud txbuf loss burst latency jitter corrupt ecc duplex radio rssi noise "
                         "down datarate trusted signing; preset 'sik'); see fcu/mavlink/README.md")
     p.add_argument("--api-link", default=None, metavar="SPEC", help=f"the same for the API link ({API_BASE_PORT}+N)")
-    p.add_argument("--seed", type=int, default=0, help="the vehicle's seed (link emulation's random draws)")
+    p.add_argument("--seed", type=at.int_range(0, 2**63 - 1), default=0, help="the vehicle's seed (link emulation's random draws)")
     p.add_argument("--signing-key", default=None, metavar="KEY",
                    help="MAVLink 2 signing key: 64 hex digits or a passphrase (SHA-256); signing on at start")
     p.add_argument("--signing-file", default=None, metavar="FILE",
@@ -39,15 +40,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--airframe-name", default="custom", help="name reported to clients")
     p.add_argument("--log-dir", default=None, help="write fcu.tlog and fcu_steps.bin here")
     p.add_argument("--realtime", action="store_true", help="monotonic-deadline loop (no lockstep)")
-    p.add_argument("--peer-timeout", type=float, default=1.0, help="wall seconds of sim silence before failing safe")
-    p.add_argument("--rt-priority", type=int, default=50,
+    p.add_argument("--peer-timeout", type=at.positive, default=1.0, help="wall seconds of sim silence before failing safe")
+    p.add_argument("--rt-priority", type=at.int_range(0, 99), default=50,
                    help="--realtime: SCHED_FIFO priority of the loop when allowed (0 = normal scheduling)")
-    p.add_argument("--pair-token", type=int, default=0,
+    p.add_argument("--pair-token", type=at.int_range(0, 2**32 - 1), default=0,
                    help="sent as custom_mode of the HIL HEARTBEAT: the launcher pairs its sim and fcu so")
-    p.add_argument("--hil-connect-timeout", type=float, default=30.0,
+    p.add_argument("--hil-connect-timeout", type=at.positive, default=30.0,
                    help="wall seconds to wait for the simulator's first datagram (it may start after us)")
     p.add_argument("--truth", action="store_true", help="DEBUG ONLY: control on the sim's ground truth")
-    p.add_argument("--utc-start", type=float, default=1767225600.0,
+    p.add_argument("--utc-start", type=at.number(0, 2**40), default=1767225600.0,
                    help="unix time at vehicle time 0 (default 2026-01-01, fixed for determinism)")
 
 
@@ -58,9 +59,13 @@ def run(args) -> int:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m fcuemu.fcu", description="fcuemu firmware process")
+    p = at.Parser(prog="python -m fcuemu.fcu", description="fcuemu firmware process")
     add_arguments(p)
-    return run(p.parse_args(argv))
+    args = p.parse_args(argv)
+    try:
+        return run(args)
+    except KeyboardInterrupt:  # before the loop took over the signals
+        return 130
 
 
 if __name__ == "__main__":

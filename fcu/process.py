@@ -66,8 +66,17 @@ def _raise_stop(*_):
 
 
 def emit(event: dict) -> None:
-    sys.stdout.write("@fcuemu " + json.dumps(event) + "\n")
-    sys.stdout.flush()
+    """A status line for the launcher; one that went away first (a closed pipe) is no error of ours."""
+    try:
+        sys.stdout.write("@fcuemu " + json.dumps(event) + "\n")
+        sys.stdout.flush()
+    except (BrokenPipeError, ValueError):
+        try:  # no later write, nor the flush at exit, may fail again
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+            os.close(devnull)
+        except (OSError, ValueError):
+            pass
 
 
 class JitterStats:
@@ -111,7 +120,7 @@ class FcuProcess:
         if self.log_dir:
             os.makedirs(self.log_dir, exist_ok=True)
             # Vehicle time (plus the fixed --utc-start): a lockstep run's log does not depend on the wall clock.
-            self.tlog = TlogWriter(os.path.join(self.log_dir, "fcu.tlog"), self._utc_us)
+            self.tlog = TlogWriter(os.path.join(self.log_dir, "fcu.tlog"), self._utc_us, on_error=self._log_failed)
         self.fw = Firmware(self.params, use_truth=args.truth)
         # Links.
         hil_url = args.hil or f"udpout:127.0.0.1:{HIL_BASE_PORT + args.instance}"
@@ -137,7 +146,7 @@ class FcuProcess:
             from fcuemu.iolib.steplog import StepLog
 
             self.steplog = StepLog(os.path.join(self.log_dir, "fcu_steps.bin"), self.fw.LOG_COLUMNS,
-                                   {"sysid": self.sysid, "airframe": args.airframe_name})
+                                   {"sysid": self.sysid, "airframe": args.airframe_name}, on_error=self._log_failed)
         # The schedule: the task table's core tasks (the firmware) and shell tasks (this process).
         self.sched = Scheduler(CONTROL_HZ)
         functions = {**self.fw.tasks(), **self.vehicle.tasks(), "hil_out": self._task_hil_out}
@@ -157,13 +166,13 @@ class FcuProcess:
     # -- set-up -------------------------------------------------------------
     @staticmethod
     def _load_params(args) -> ParamRegistry:
+        from .params.registry import read_param_file
+
         params = ParamRegistry()
-        if args.defaults:
-            with open(args.defaults, encoding="utf-8") as f:
-                params.set_defaults(json.load(f))
+        if args.defaults:  # every entry checked first: a bad file is refused whole, naming the entry
+            params.set_defaults(read_param_file(args.defaults, params.defs, "defaults file"))
         if args.params:
-            for w in params.bind_file(args.params):
-                print(f"fcu: parameter file {args.params}: {w} (ignored)", file=sys.stderr)
+            params.bind_file(args.params)  # strict too (ParamError names the file and the entry)
         try:
             assignments = parse_assignments(args.set, "--set")
         except ValueError as e:
@@ -174,6 +183,13 @@ class FcuProcess:
 
     def _utc_us(self) -> int:
         return self.utc_start_us + self.t_us
+
+    def _log_failed(self, text: str) -> None:
+        """A log that cannot be written (a full disk) stops; the vehicle flies on and says so."""
+        print(f"fcu: log {text}", file=sys.stderr, flush=True)
+        vehicle = getattr(self, "vehicle", None)
+        if vehicle is not None:
+            vehicle.statustext(2, f"log {os.path.basename(text.split(':', 1)[0])} stopped: disk write failed")
 
     # -- HIL ----------------------------------------------------------------
     def _on_sample(self, sample) -> None:

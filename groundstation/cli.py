@@ -16,6 +16,7 @@ import argparse
 import os
 import sys
 
+from fcuemu.iolib import argtypes as at
 from fcuemu.iolib.wire import GCS_PORT
 
 from .commands.cmd_flight import cmd_arm, cmd_disarm, cmd_goto, cmd_hold, cmd_land, cmd_mode, cmd_rtl, cmd_takeoff
@@ -40,6 +41,7 @@ __all__ = [  # the command line's names, for scripts and tests (from here, sessi
 ]
 
 DEFAULT_URL = f"udpin:0.0.0.0:{GCS_PORT}"
+EXIT_BROKEN_PIPE = 141  # stdout closed by its reader (as a program killed by SIGPIPE)
 
 
 # -- the shell: the same parser and handlers, one line at a time -----------------------------------
@@ -65,10 +67,10 @@ def build_parser() -> Parser:
     p.add_argument("--connect", "-c", default=os.environ.get("GCS_CONNECT", DEFAULT_URL), metavar="URL",
                    help="MAVLink connection: udpin:HOST:PORT, udpout:HOST:PORT, tcp:HOST:PORT, "
                         f"DEVICE[:BAUD] (default {DEFAULT_URL}, or $GCS_CONNECT)")
-    p.add_argument("--baud", type=int, default=None, help="serial baud rate (default 57600, or :BAUD in the URL)")
-    p.add_argument("--sysid", type=int, default=_env_int("GCS_SYSID"),
+    p.add_argument("--baud", type=at.int_range(1, 100_000_000), default=None, help="serial baud rate (default 57600, or :BAUD in the URL)")
+    p.add_argument("--sysid", type=at.int_range(1, 255), default=os.environ.get("GCS_SYSID") or None,
                    help="vehicle system id, when several share the link (or $GCS_SYSID)")
-    p.add_argument("--connect-timeout", type=float, default=10.0, metavar="S",
+    p.add_argument("--connect-timeout", type=at.positive, default=10.0, metavar="S",
                    help="how long to wait for the vehicle (default 10 s)")
     p.add_argument("--json", action="store_true", default=False, help="print one JSON document on stdout")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress bars")
@@ -80,23 +82,24 @@ def build_parser() -> Parser:
                    help="MAVLink 2 signing key: 64 hex digits, @FILE, or a passphrase (default $GCS_SIGNING_KEY, "
                         "else the key file of `gcs signing`)")
     p.add_argument("--no-signing", action="store_true", help="do not sign, even if a key file exists")
-    p.add_argument("--retries", type=int, default=None, metavar="N",
+    p.add_argument("--retries", type=at.int_range(0, 100), default=None, metavar="N",
                    help="retransmissions per step for commands, parameters and missions (lossy links)")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     sub.required = True
     c = [common]
 
     def tmo(parser, default):
-        parser.add_argument("--timeout", type=float, default=default, metavar="S",
+        parser.add_argument("--timeout", type=at.positive, default=default, metavar="S",
                             help=f"how long to wait for the vehicle's answer / state (default {default:g} s)")
 
     x = _add(sub, "status", cmd_status, c, "one-screen summary of the vehicle")
     tmo(x, 2.0)
     x = _add(sub, "watch", cmd_watch, c, "live dashboard, refreshed until Ctrl-C")
-    x.add_argument("--interval", type=float, default=0.5, metavar="S", help="refresh period (default 0.5 s)")
-    x.add_argument("--count", type=int, default=0, metavar="N", help="stop after N frames")
-    x.add_argument("--duration", type=float, default=0.0, metavar="S", help="stop after S seconds")
-    x.add_argument("--texts", type=int, default=5, metavar="N", help="status texts shown (default 5)")
+    x.add_argument("--interval", type=at.number(0.01, 3600), default=0.5, metavar="S",
+                   help="refresh period (default 0.5 s)")
+    x.add_argument("--count", type=at.non_negative_int, default=0, metavar="N", help="stop after N frames")
+    x.add_argument("--duration", type=at.non_negative, default=0.0, metavar="S", help="stop after S seconds")
+    x.add_argument("--texts", type=at.int_range(0, 100), default=5, metavar="N", help="status texts shown (default 5)")
     x = _add(sub, "arm", cmd_arm, c, "arm the motors")
     x.add_argument("--force", action="store_true", help="skip the pre-arm checks (PX4 magic 21196)")
     tmo(x, 5.0)
@@ -104,16 +107,16 @@ def build_parser() -> Parser:
     x.add_argument("--force", action="store_true", help="disarm even in the air (the vehicle falls)")
     tmo(x, 5.0)
     x = _add(sub, "takeoff", cmd_takeoff, c, "take off (AUTO.TAKEOFF) to ALT m above home (default MIS_TAKEOFF_ALT)")
-    x.add_argument("alt", nargs="?", type=float, default=None, help="altitude above home, m")
+    x.add_argument("alt", nargs="?", type=at.number(-1000, 100_000), default=None, help="altitude above home, m")
     x.add_argument("--wait", action="store_true", help="wait until the takeoff altitude is reached")
-    x.add_argument("--wait-timeout", type=float, default=60.0, metavar="S")
+    x.add_argument("--wait-timeout", type=at.positive, default=60.0, metavar="S")
     tmo(x, 5.0)
     for name, fn, text in (("land", cmd_land, "land here (AUTO.LAND)"),
                            ("rtl", cmd_rtl, "return to launch (AUTO.RTL)")):
         x = _add(sub, name, fn, c, text)
         x.add_argument("--wait", action="store_true", help="wait until landed")
         x.add_argument("--disarmed", action="store_true", help="with --wait: also wait for the auto-disarm")
-        x.add_argument("--wait-timeout", type=float, default=120.0, metavar="S")
+        x.add_argument("--wait-timeout", type=at.positive, default=120.0, metavar="S")
         tmo(x, 5.0)
     x = _add(sub, "hold", cmd_hold, c, "hold position (AUTO.LOITER)")
     tmo(x, 5.0)
@@ -121,16 +124,16 @@ def build_parser() -> Parser:
     x.add_argument("name", metavar="NAME", help="PX4 mode name or alias (HOLD, RTL, LAND, MISSION, POSITION...)")
     tmo(x, 5.0)
     x = _add(sub, "goto", cmd_goto, c, "fly to a position and hold there (DO_REPOSITION)")
-    x.add_argument("coords", nargs="*", type=float, metavar="LAT LON ALT",
+    x.add_argument("coords", nargs="*", type=at.number(), metavar="LAT LON ALT",
                    help="latitude, longitude (deg), altitude (m above home; --amsl for AMSL)")
-    x.add_argument("--ned", nargs=3, type=float, metavar=("N", "E", "D"), default=None,
+    x.add_argument("--ned", nargs=3, type=at.number(), metavar=("N", "E", "D"), default=None,
                    help="target in metres north, east, down of home instead")
     x.add_argument("--amsl", action="store_true", help="ALT is above mean sea level")
-    x.add_argument("--yaw", type=float, default=None, metavar="DEG", help="heading at the target")
-    x.add_argument("--speed", type=float, default=None, metavar="M/S", help="ground speed")
+    x.add_argument("--yaw", type=at.number(-360, 360), default=None, metavar="DEG", help="heading at the target")
+    x.add_argument("--speed", type=at.positive, default=None, metavar="M/S", help="ground speed")
     x.add_argument("--wait", action="store_true", help="wait until arrived")
-    x.add_argument("--radius", type=float, default=1.0, metavar="M", help="arrival radius for --wait (default 1 m)")
-    x.add_argument("--wait-timeout", type=float, default=120.0, metavar="S")
+    x.add_argument("--radius", type=at.positive, default=1.0, metavar="M", help="arrival radius for --wait (default 1 m)")
+    x.add_argument("--wait-timeout", type=at.positive, default=120.0, metavar="S")
     tmo(x, 5.0)
 
     m = _add(sub, "mission", None, c, "mission upload / download / clear / start / status")
@@ -144,9 +147,9 @@ def build_parser() -> Parser:
     x.add_argument("--format", choices=("plan", "wpl"), default=None, help="file format (default: from the name)")
     _add(msub, "clear", cmd_mission_clear, c, "delete the vehicle's mission")
     x = _add(msub, "start", cmd_mission_start, c, "start the mission (AUTO.MISSION); arm first")
-    x.add_argument("--first", type=int, default=0, metavar="SEQ", help="start at item SEQ")
+    x.add_argument("--first", type=at.int_range(0, 65535), default=0, metavar="SEQ", help="start at item SEQ")
     x.add_argument("--wait", action="store_true", help="wait until the mission is complete")
-    x.add_argument("--wait-timeout", type=float, default=600.0, metavar="S")
+    x.add_argument("--wait-timeout", type=at.positive, default=600.0, metavar="S")
     tmo(x, 5.0)
     x = _add(msub, "status", cmd_mission_status, c, "current item, total, mission state")
     tmo(x, 3.0)
@@ -171,7 +174,7 @@ def build_parser() -> Parser:
     x.add_argument("file", metavar="FILE")
 
     x = _add(sub, "link", cmd_link, c, "link quality: message rates, packet loss, round-trip time")
-    x.add_argument("--duration", type=float, default=3.0, metavar="S", help="measuring time (default 3 s)")
+    x.add_argument("--duration", type=at.positive, default=3.0, metavar="S", help="measuring time (default 3 s)")
     sg = _add(sub, "signing", None, c, "MAVLink 2 signing: setup / key / disable (authentication, not encryption)")
     ssub = sg.add_subparsers(dest="signing_command", metavar="ACTION", parser_class=Parser)
     ssub.required = True
@@ -190,7 +193,8 @@ def build_parser() -> Parser:
         x.add_argument("--key-file", default=None, metavar="FILE", help="the local key file "
                                                                         "(default $GCS_SIGNING_KEY_FILE or "
                                                                         "~/.local/state/gcs/signing.key)")
-        x.add_argument("--tries", type=int, default=3, metavar="N", help="send SETUP_SIGNING up to N times")
+        x.add_argument("--tries", type=at.int_range(1, 100), default=3, metavar="N",
+                       help="send SETUP_SIGNING up to N times")
         tmo(x, 6.0)
     x = _add(ssub, "key", cmd_signing_key, c, "show, set (KEY, --passphrase, --generate) or --clear the local key")
     x.set_defaults(no_vehicle=True)
@@ -204,7 +208,7 @@ def build_parser() -> Parser:
     x.add_argument("conditions", nargs="+", metavar="CONDITION")
     tmo(x, 60.0)
     x = _add(sub, "vehicles", cmd_vehicles, c, "list the vehicles heard on the link")
-    x.add_argument("--listen", type=float, default=1.5, metavar="S", help="listen this long (default 1.5 s)")
+    x.add_argument("--listen", type=at.positive, default=1.5, metavar="S", help="listen this long (default 1.5 s)")
     x = _add(sub, "log", cmd_log, c, "session logs: list, last (path of the newest), info [FILE]")
     x.add_argument("action", nargs="?", choices=("list", "last", "info"), default="list")
     x.add_argument("file", nargs="?", metavar="FILE")
@@ -213,18 +217,10 @@ def build_parser() -> Parser:
     x.add_argument("log", metavar="LOG")
     x.add_argument("fields", nargs="+", metavar="FIELD", help="MESSAGE.field or MESSAGE.field[i]")
     x.add_argument("-o", "--output", default=None, metavar="PNG", help="output file (default LOG with .png)")
-    x.add_argument("--from-sysid", dest="plot_sysid", type=int, default=None, metavar="N",
+    x.add_argument("--from-sysid", dest="plot_sysid", type=at.int_range(1, 255), default=None, metavar="N",
                    help="only messages from system N (default: all but the ground station's)")
     _add(sub, "shell", cmd_shell, c, "interactive shell: the same commands, history, completion, live status line")
     return p
-
-
-def _env_int(name: str):
-    v = os.environ.get(name)
-    try:
-        return int(v) if v else None
-    except ValueError:
-        return None
 
 
 def main(argv=None) -> int:
@@ -232,10 +228,12 @@ def main(argv=None) -> int:
     try:
         a = parser.parse_args(argv)
     except UsageError as e:
-        sys.stderr.write(str(e) + "\n(try gcs --help, or gcs COMMAND --help)\n")
+        sys.stderr.write(f"{e} (try gcs --help, or gcs COMMAND --help)\n")
         return EXIT_USAGE
     except SystemExit as e:  # --help
         return int(e.code or 0)
+    except KeyboardInterrupt:
+        return EXIT_INTERRUPTED
     out = Output(a.json, a.quiet)
     try:
         return run_parsed(a, None, out)
@@ -243,6 +241,14 @@ def main(argv=None) -> int:
         out.end_progress()
         sys.stderr.write("gcs: interrupted\n")
         return EXIT_INTERRUPTED
+    except BrokenPipeError:  # `gcs param list | head`: the reader is gone, nothing more to say
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+            os.close(devnull)
+        except (OSError, ValueError):
+            pass
+        return EXIT_BROKEN_PIPE
 
 
 if __name__ == "__main__":

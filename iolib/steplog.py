@@ -1,8 +1,10 @@
 """Per-step binary logs (sim_states.bin, fcu_steps.bin): a JSON header line, then float64 records.
 
 Writing a row costs one struct.pack into a buffer; the buffer is flushed every few hundred
-rows, so a kill loses at most the unflushed tail and never tears the header. `read()` loads
-a file into named numpy columns, dropping a torn last record.
+rows, so a kill loses at most the unflushed tail and never tears the header. A write that fails
+(a full disk) stops the log there: `error` says why, `on_error(text)` is told once, the file
+keeps every whole record before it (never a gap, never a record after a torn one), and the
+program goes on. `read()` loads a file into named numpy columns, dropping a torn last record.
 """
 
 from __future__ import annotations
@@ -14,7 +16,11 @@ FORMAT = "fcuemu-steplog-1"
 
 
 class StepLog:
-    def __init__(self, path: str, columns: list[str], meta: dict | None = None, flush_rows: int = 500):
+    def __init__(self, path: str, columns: list[str], meta: dict | None = None, flush_rows: int = 500,
+                 on_error=None):
+        self.path = path
+        self.error: str | None = None
+        self._on_error = on_error
         self.columns = list(columns)
         self._pack = struct.Struct("<%dd" % len(self.columns)).pack
         self._f = open(path, "wb")
@@ -24,19 +30,39 @@ class StepLog:
         self._flush_rows = flush_rows
 
     def write(self, row) -> None:
+        if self._f is None:
+            return
         self._rows.append(self._pack(*row))
         if len(self._rows) >= self._flush_rows:
             self.flush()
 
     def flush(self) -> None:
-        if self._rows:
-            self._f.write(b"".join(self._rows))
-            self._rows.clear()
-            self._f.flush()
+        if self._rows and self._f is not None:
+            try:
+                self._f.write(b"".join(self._rows))
+                self._f.flush()
+            except OSError as e:
+                self._fail(e)
+        self._rows.clear()
+
+    def _fail(self, e: OSError) -> None:
+        self.error = f"{self.path}: write failed ({e.strerror or e}); logging stopped"
+        try:
+            self._f.close()
+        except OSError:
+            pass
+        self._f = None
+        if self._on_error is not None:
+            self._on_error(self.error)
 
     def close(self) -> None:
         self.flush()
-        self._f.close()
+        if self._f is not None:
+            try:
+                self._f.close()
+            except OSError as e:
+                self._fail(e)
+            self._f = None
 
 
 class StepLogData(dict):

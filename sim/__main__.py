@@ -9,50 +9,56 @@ import signal
 import sys
 import time
 
+from fcuemu.iolib import argtypes as at
 from fcuemu.iolib.wire import HIL_BASE_PORT, MAX_INSTANCES
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--airframe", default="luukkonen", help="stock airframe name or a .toml file")
-    p.add_argument("--instance", default="0", help=f"N (HIL port {HIL_BASE_PORT}+N) or 'auto' (first free N)")
+    p.add_argument("--instance", default="0", type=at.auto_or_int(0, MAX_INSTANCES - 1),
+                   help=f"N (HIL port {HIL_BASE_PORT}+N) or 'auto' (first free N)")
     p.add_argument("--hil", default=None, help="HIL link: udp:HOST:PORT (bound here; port 0 = kernel picks) "
                    f"or serial:DEVICE:BAUD; default udp:127.0.0.1:{HIL_BASE_PORT}+instance")
-    p.add_argument("--sysid", type=int, default=None, help="MAVLink system id (default 1 + instance)")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--home", default="47.397742,8.545594,488.0", help="LAT,LON,ALT_AMSL_M")
-    p.add_argument("--speed", type=float, default=1.0, help="pace at F x wall clock; 0 = as fast as possible")
+    p.add_argument("--sysid", type=at.int_range(1, 255), default=None, help="MAVLink system id (default 1 + instance)")
+    p.add_argument("--seed", type=at.int_range(0, 2**63 - 1), default=0)
+    p.add_argument("--home", type=at.lat_lon_alt, default="47.397742,8.545594,488.0", help="LAT,LON,ALT_AMSL_M")
+    p.add_argument("--speed", type=at.non_negative, default=1.0, help="pace at F x wall clock; 0 = as fast as possible")
     p.add_argument("--realtime", action="store_true", help="free-running physics (no lockstep)")
-    p.add_argument("--pair-token", type=int, default=None,
+    p.add_argument("--pair-token", type=at.int_range(0, 2**32 - 1), default=None,
                    help="UDP: adopt only a firmware whose HIL HEARTBEAT carries this custom_mode (the launcher "
                         "pairs its sim and fcu so)")
-    p.add_argument("--peer-timeout", type=float, default=1.0, help="wall seconds of fcu silence before exiting")
-    p.add_argument("--connect-timeout", type=float, default=30.0, help="wall seconds to wait for the fcu")
-    p.add_argument("--duration", type=float, default=None, help="stop after this many vehicle seconds")
+    p.add_argument("--peer-timeout", type=at.positive, default=1.0, help="wall seconds of fcu silence before exiting")
+    p.add_argument("--connect-timeout", type=at.positive, default=30.0, help="wall seconds to wait for the fcu")
+    p.add_argument("--duration", type=at.positive, default=None, help="stop after this many vehicle seconds")
     p.add_argument("--start-paused", action="store_true", help="wait for a run/step time-control command")
     p.add_argument("--log-dir", default=None, help="write sim_states.bin (per-step true state) here")
     p.add_argument("--no-noise", action="store_true", help="noise-free sensors")
-    p.add_argument("--physics-dt-us", type=int, default=4000, help="physics step (a divisor of 4000)")
-    p.add_argument("--wind", default="0,0,0", help="constant wind N,E,D in m/s")
-    p.add_argument("--gust-std", type=float, default=0.0, help="gust standard deviation, m/s")
-    p.add_argument("--gps-fix-delay", type=float, default=0.0, help="seconds before GPS gets a 3D fix")
-    p.add_argument("--truth-rate", type=float, default=10.0,
+    p.add_argument("--physics-dt-us", type=at.int_range(1, 4000), default=4000, help="physics step (a divisor of 4000)")
+    p.add_argument("--wind", type=at.ned, default="0,0,0", help="constant wind N,E,D in m/s")
+    p.add_argument("--gust-std", type=at.non_negative, default=0.0, help="gust standard deviation, m/s")
+    p.add_argument("--gps-fix-delay", type=at.non_negative, default=0.0, help="seconds before GPS gets a 3D fix")
+    p.add_argument("--truth-rate", type=at.number(0, 250), default=10.0,
                    help="HIL_STATE_QUATERNION rate, Hz (the fcu logs and relays it; --truth needs 250)")
 
 
-def _floats(text: str, n: int, what: str) -> tuple:
-    try:
-        vals = tuple(float(v) for v in text.split(","))
-    except ValueError:
-        vals = ()
-    if len(vals) != n:
-        raise SystemExit(f"sim: --{what} expects {n} comma-separated numbers, got {text!r}")
-    return vals
-
-
 def emit(event: dict) -> None:
-    """A machine-readable status line for the launcher (everything else goes to stderr)."""
-    sys.stdout.write("@fcuemu " + json.dumps(event) + "\n")
-    sys.stdout.flush()
+    """A machine-readable status line for the launcher (everything else goes to stderr). A launcher
+    that went away first (a closed pipe) is no error of ours: the line is dropped."""
+    try:
+        sys.stdout.write("@fcuemu " + json.dumps(event) + "\n")
+        sys.stdout.flush()
+    except (BrokenPipeError, ValueError):
+        quiet_stdout()
+
+
+def quiet_stdout() -> None:
+    """stdout's reader is gone: point it at /dev/null, so no later write (or the flush at exit) fails."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError):
+        pass
 
 
 def open_link(args):
@@ -79,10 +85,13 @@ def _interrupt(*_):
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m fcuemu.sim", description="fcuemu physics process")
+    p = at.Parser(prog="python -m fcuemu.sim", description="fcuemu physics process")
     add_arguments(p)
     args = p.parse_args(argv)
-    return run(args)
+    try:
+        return run(args)
+    except KeyboardInterrupt:  # SIGTERM / Ctrl-C while setting up, before the loop
+        return 0
 
 
 def run(args) -> int:
@@ -93,10 +102,10 @@ def run(args) -> int:
     from .plant import Plant, PlantConfig
     from fcuemu.iolib.steplog import StepLog
 
-    lat, lon, alt = _floats(args.home, 3, "home")
-    wind = _floats(args.wind, 3, "wind")
+    lat, lon, alt = args.home
+    wind = args.wind
     if 4000 % args.physics_dt_us:
-        raise SystemExit(f"sim: --physics-dt-us {args.physics_dt_us} does not divide the 4000 us control period")
+        return at.fail("sim", f"--physics-dt-us {args.physics_dt_us} does not divide the 4000 us control period")
     try:
         airframe = load_airframe(args.airframe)
     except (OSError, ValueError) as e:
@@ -116,7 +125,8 @@ def run(args) -> int:
     if args.log_dir:
         os.makedirs(args.log_dir, exist_ok=True)
         log = StepLog(os.path.join(args.log_dir, "sim_states.bin"), STATE_LOG_COLUMNS,
-                      {"airframe": airframe.name, "seed": args.seed, "home": [lat, lon, alt]})
+                      {"airframe": airframe.name, "seed": args.seed, "home": [lat, lon, alt]},
+                      on_error=lambda text: print(f"sim: log {text}", file=sys.stderr, flush=True))
     link = SimLink(plant, transport, sysid=sysid, speed=args.speed, lockstep=not args.realtime,
                    peer_timeout_s=args.peer_timeout, connect_timeout_s=args.connect_timeout,
                    truth_rate_hz=args.truth_rate, duration_s=args.duration, start_paused=args.start_paused,

@@ -22,6 +22,8 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Mapping
 
+from fcuemu.iolib.argtypes import InputError, suggest
+
 from .motors import DcMotorParams
 
 AIRFRAME_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "airframes")
@@ -35,7 +37,7 @@ _PLACE = {1: "front", -1: "rear", 0: ""}
 _SIDE = {1: "right", -1: "left", 0: ""}
 
 
-class AirframeError(ValueError):
+class AirframeError(InputError):
     """A missing, unknown or invalid airframe (the message names the file and the field)."""
 
 
@@ -157,7 +159,8 @@ def load_airframe(name_or_path: str | os.PathLike) -> Airframe:
     elif text.endswith(".toml") or os.sep in text:
         raise AirframeError(f"cannot read airframe file {text}: no such file")
     else:
-        raise AirframeError(f"unknown airframe {text!r}: stock airframes are {', '.join(list_airframes())}; "
+        raise AirframeError(f"unknown airframe {text!r}{suggest(text, list_airframes())}: stock airframes are "
+                            f"{', '.join(list_airframes())}; "
                             "or give the path of a .toml file")
     try:
         with open(path, "rb") as fh:
@@ -200,7 +203,9 @@ class _Parser:
     def no_unknown(self, t: dict, allowed: set[str], prefix: str) -> None:
         for k in t:
             if k not in allowed:
-                self.fail(prefix + k, f"unknown field (allowed: {', '.join(sorted(allowed))})")
+                hint = suggest(k, allowed).strip()
+                self.fail(prefix + k, f"unknown field (allowed: {', '.join(sorted(allowed))}"
+                                      f"{'; ' + hint[1:-1] if hint else ''})")
 
     def get(self, t: dict, key: str, where: str, kind: str, default=_MISSING):
         """Value of t[key] (bare or {value, source}), checked against `kind`; records its source."""

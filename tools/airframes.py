@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 
 from fcuemu.fcu.control.mixer import ROTOR_PARAMS  # the firmware's per-rotor parameters, PX4 motor order
-from fcuemu.sim.airframe import Airframe, load_airframe
+from fcuemu.sim.airframe import Airframe, list_airframes, load_airframe
 from fcuemu.sim.plant import PlantConfig
 
 G = 9.80665
@@ -110,3 +110,10 @@ def fcu_defaults(airframe: str | Airframe, plant_config: PlantConfig | None = No
     bn, be, _ = (plant_config or PlantConfig()).mag_field_ned_gauss
     out["ATT_MAG_DECL"] = math.degrees(math.atan2(be, bn))
     return out
+
+
+def airframe_arg(text: str) -> str:
+    """An argparse type: a stock airframe name or an existing file (a "did you mean" otherwise)."""
+    from fcuemu.iolib.argtypes import name_or_file
+
+    return name_or_file("airframe", list_airframes)(text)

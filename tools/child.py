@@ -2,7 +2,9 @@
 
 The launcher passes FCUEMU_PARENT_PID; we arm PR_SET_PDEATHSIG (Linux) before the
 program starts, and exit at once if the launcher is already gone. PROGRAM is
-`sim`, `fcu` or `vserial`.
+`sim`, `fcu` or `vserial`. However the launcher goes (Ctrl-C, SIGTERM, kill -9), the program
+ends without a traceback: a stop in the middle of anything is a clean exit, and a closed
+stdout (the launcher's pipe) is dropped.
 """
 
 from __future__ import annotations
@@ -41,7 +43,22 @@ def main() -> int:
     else:
         print(f"tools.child: unknown program {program!r}", file=sys.stderr)
         return 2
-    return int(entry(argv) or 0)
+    try:
+        return int(entry(argv) or 0)
+    except KeyboardInterrupt:  # stopped (SIGTERM raised as an interrupt) in the middle of something
+        return 0
+    except BrokenPipeError:  # the launcher, reading our stdout, went first
+        _quiet_stdout()
+        return 0
+
+
+def _quiet_stdout() -> None:
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError):
+        pass
 
 
 if __name__ == "__main__":

@@ -3,6 +3,12 @@
 A subcommand module provides ``add_arguments(parser)`` and ``run(args) -> int``.
 Modules are imported only when their subcommand runs, so `fcuemu sitl` does not
 pay for scipy or matplotlib.
+
+What a user can get wrong ends in one line on stderr and exit status 2, never a traceback:
+options are checked by their argparse types (iolib.argtypes), files and values raise
+InputError (scenario, campaign, airframe, parameter files, link specs, keys) before anything
+starts. Ctrl-C is status 130; a closed stdout (`fcuemu campaign f.toml --list | head`) ends
+quietly with 141, as a program killed by SIGPIPE.
 """
 
 from __future__ import annotations
@@ -10,7 +16,10 @@ from __future__ import annotations
 import argparse
 import importlib
 import importlib.util
+import os
 import sys
+
+from fcuemu.iolib.argtypes import InputError, Parser, fail
 
 # name -> (module, one-line help)
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
@@ -24,7 +33,11 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "tune": ("fcuemu.tools.tune", "automatic gain tuning on simulated responses"),
     "campaign": ("fcuemu.tools.campaign.cli", "many lockstep runs across cores or a Ray cluster"),
     "bench": ("fcuemu.tools.bench.cli", "measure speed and write BENCHMARKS.md"),
+    "soak": ("fcuemu.tools.soak.cli", "fault and fuzz figures against a running vehicle (RELIABILITY.md)"),
 }
+EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130
+EXIT_BROKEN_PIPE = 141
 
 
 class _LazyHelpFormatter(argparse.RawDescriptionHelpFormatter):
@@ -45,7 +58,7 @@ def _available() -> dict[str, tuple[str, str]]:
 
 
 def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="fcuemu",
         description="MAVLink quadcopter flight-controller emulator.",
         formatter_class=_LazyHelpFormatter,
@@ -60,20 +73,47 @@ def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:
+        return EXIT_INTERRUPTED
+    except BrokenPipeError:
+        _quiet_stdout()
+        return EXIT_BROKEN_PIPE
+
+
+def _main(argv: list[str]) -> int:
     selected = next((a for a in argv if not a.startswith("-")), None)
     available = _available()
     if selected not in available:
         selected = None
     parser = build_parser(selected)
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as e:  # --help (0) or a usage error, already printed in one line
+        return int(e.code or 0) if not isinstance(e.code, str) else fail("fcuemu", e.code, EXIT_USAGE)
     if args.command is None:
-        parser.print_help()
-        return 2
+        parser.print_help(sys.stderr)
+        return EXIT_USAGE
     module = importlib.import_module(available[args.command][0])
     try:
         return int(module.run(args) or 0)
-    except KeyboardInterrupt:
-        return 130
+    except InputError as e:
+        return fail(f"fcuemu {args.command}", e, EXIT_USAGE)
+    except SystemExit as e:  # a module's `raise SystemExit("message")`: the message, in one line
+        if isinstance(e.code, str):
+            return fail(f"fcuemu {args.command}", e.code.removeprefix(f"fcuemu {args.command}: "), EXIT_USAGE)
+        return int(e.code or 0)
+
+
+def _quiet_stdout() -> None:
+    """stdout's reader went away: point stdout at /dev/null so the exit-time flush says nothing."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError):
+        pass
 
 
 if __name__ == "__main__":

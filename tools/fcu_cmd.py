@@ -16,8 +16,11 @@ from fcuemu.fcu.__main__ import run as _fcu_run
 
 
 def add_arguments(p) -> None:
+    from .airframes import airframe_arg
+
     _fcu_arguments(p)
-    p.add_argument("--airframe", default="luukkonen", help="airframe whose model and gains the firmware uses")
+    p.add_argument("--airframe", default="luukkonen", type=airframe_arg,
+                   help="airframe whose model and gains the firmware uses")
 
 
 def run(args) -> int:

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import csv
 import math
+import os
 import sys
 
 INPUT_COLUMNS = ("t", "w1", "w2", "w3", "w4")
@@ -104,12 +105,19 @@ def replay(airframe, rows, ground: bool = False, physics_dt_us: int = 4000) -> l
 
 
 def write_outputs(path: str, out_rows) -> None:
+    import io
+
+    from fcuemu.iolib.files import atomic_write
+
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(OUTPUT_COLUMNS)
+    for row in out_rows:
+        w.writerow([repr(float(v)) for v in row])
+    if not os.path.isdir(os.path.dirname(os.path.abspath(path))):
+        raise ReplayError(f"cannot write {path}: no directory {os.path.dirname(os.path.abspath(path))}")
     try:
-        with open(path, "w", newline="", encoding="utf-8") as fh:
-            w = csv.writer(fh, lineterminator="\n")
-            w.writerow(OUTPUT_COLUMNS)
-            for row in out_rows:
-                w.writerow([repr(float(v)) for v in row])
+        atomic_write(path, buf.getvalue())  # a full disk or a kill leaves no half-written file
     except OSError as e:
         raise ReplayError(f"cannot write {path}: {e.strerror or e}") from None
 

@@ -14,9 +14,11 @@ import signal
 import sys
 import time
 
+from fcuemu.iolib import argtypes as at
 from fcuemu.iolib.args import parse_assignments
-from fcuemu.iolib.wire import API_BASE_PORT, GCS_PORT
+from fcuemu.iolib.wire import API_BASE_PORT, GCS_PORT, MAX_INSTANCES
 
+from .airframes import airframe_arg
 from .launcher import LaunchError, ProcessGroup
 from .vehicle_spec import DEFAULT_HOME, VehicleSpec, start_vehicle
 
@@ -24,56 +26,64 @@ EXIT_CHILD_DIED = 3
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--instance", default="0", help="N (ports + N, sysid 1 + N) or 'auto'")
-    p.add_argument("--airframe", default="luukkonen", help="seed000, seed001, luukkonen, seed003, or a .toml file")
-    p.add_argument("--speed", type=float, default=1.0, help="F x real time; 0 = as fast as possible")
+    p.add_argument("--instance", default="0", type=at.auto_or_int(0, MAX_INSTANCES - 1),
+                   help="N (ports + N, sysid 1 + N) or 'auto'")
+    p.add_argument("--airframe", default="luukkonen", type=airframe_arg,
+                   help="seed000, seed001, luukkonen, seed003, or a .toml file")
+    p.add_argument("--speed", type=at.non_negative, default=1.0, help="F x real time; 0 = as fast as possible")
     p.add_argument("--link", choices=("udp", "serial"), default="udp", help="fcu <-> sim link")
-    p.add_argument("--baud", type=int, default=921600, help="serial link baud rate")
-    p.add_argument("--home", default=",".join(str(v) for v in DEFAULT_HOME), help="LAT,LON,ALT_AMSL_M")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--baud", type=at.positive_int, default=921600, help="serial link baud rate")
+    p.add_argument("--home", type=at.lat_lon_alt, default=",".join(str(v) for v in DEFAULT_HOME),
+                   help="LAT,LON,ALT_AMSL_M")
+    p.add_argument("--seed", type=at.int_range(0, 2**63 - 1), default=0)
     p.add_argument("--log-dir", default=None, help="write fcu.tlog, fcu_steps.bin, sim_states.bin here")
-    p.add_argument("--duration", type=float, default=None, help="vehicle seconds, then stop with a summary")
+    p.add_argument("--duration", type=at.positive, default=None, help="vehicle seconds, then stop with a summary")
     p.add_argument("--scenario", default=None, help="fly a built-in scenario (hover, step-z, ...) or a TOML file")
     p.add_argument("--params", default=None, metavar="FILE", help="persistent parameter file")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="set a parameter at start")
     p.add_argument("--mavlink", action="append", default=[], metavar="URL", help="extra fcu MAVLink endpoint")
     p.add_argument("--realtime", action="store_true", help="free-running physics and a real-time fcu loop")
     p.add_argument("--no-noise", action="store_true", help="noise-free sensors")
-    p.add_argument("--wind", default="0,0,0", help="constant wind N,E,D m/s")
-    p.add_argument("--gust-std", type=float, default=0.0, help="gust standard deviation m/s")
+    p.add_argument("--wind", type=at.ned, default="0,0,0", help="constant wind N,E,D m/s")
+    p.add_argument("--gust-std", type=at.non_negative, default=0.0, help="gust standard deviation m/s")
     p.add_argument("--slow-start", action="store_true", help="model a realistic PX4-like start (GPS, EKF)")
-    p.add_argument("--peer-timeout", type=float, default=1.0, help="wall seconds before a silent peer is lost")
+    p.add_argument("--peer-timeout", type=at.positive, default=1.0, help="wall seconds before a silent peer is lost")
     p.add_argument("--truth", action="store_true", help="DEBUG: fly on ground truth instead of the estimator")
-    p.add_argument("--gcs-link", default=None, metavar="SPEC",
+    p.add_argument("--gcs-link", default=None, metavar="SPEC", type=link_spec_arg,
                    help="emulate a telemetry radio on the GCS link, e.g. 'baud=57600,loss=0.1,burst=3,latency=80ms,"
                         "jitter=20ms' or 'sik' (fcu/mavlink/README.md)")
-    p.add_argument("--api-link", default=None, metavar="SPEC", help=f"the same for the API link ({API_BASE_PORT}+N)")
-    p.add_argument("--gcs-serial", type=int, default=None, metavar="BAUD",
+    p.add_argument("--api-link", default=None, metavar="SPEC", type=link_spec_arg,
+                   help=f"the same for the API link ({API_BASE_PORT}+N)")
+    p.add_argument("--gcs-serial", type=at.positive_int, default=None, metavar="BAUD",
                    help="the GCS link over a virtual serial port at BAUD (a radio at that rate); prints the device")
     p.add_argument("--signing-key", default=None, metavar="KEY",
                    help="MAVLink 2 signing on from the start: 64 hex digits or a passphrase")
 
 
-def spec_from_args(args) -> VehicleSpec:
+def link_spec_arg(text: str) -> str:
+    from fcuemu.fcu.mavlink.linkspec import LinkSpecError, parse_link_spec
+
     try:
-        home = tuple(float(v) for v in args.home.split(","))
-        wind = tuple(float(v) for v in args.wind.split(","))
-        assert len(home) == 3 and len(wind) == 3
-    except (ValueError, AssertionError):
-        raise SystemExit("fcuemu sitl: --home and --wind take three comma-separated numbers") from None
+        parse_link_spec(text)
+    except LinkSpecError as e:
+        raise at.ArgumentTypeError(str(e)) from None
+    return text
+
+
+def spec_from_args(args) -> VehicleSpec:
     try:
         params = parse_assignments(args.set, "--set")
     except ValueError as e:
-        raise SystemExit(f"fcuemu sitl: {e}") from None
+        raise at.InputError(str(e)) from None
     if args.slow_start:
-        params.setdefault("COM_FAST_START", "0")
+        params.setdefault("COM_FAST_START", 0)
     return VehicleSpec(airframe=args.airframe, instance=args.instance, seed=args.seed, speed=args.speed,
-                        link=args.link, baud=args.baud, home=home, log_dir=args.log_dir, duration_s=args.duration,
-                        params_file=args.params, param_set=params, mavlink=list(args.mavlink),
-                        realtime=args.realtime, noise=not args.no_noise, wind_ned_m_s=wind,
-                        gust_std_m_s=args.gust_std, truth=args.truth, peer_timeout_s=args.peer_timeout,
-                        gps_fix_delay_s=8.0 if args.slow_start else 0.0, gcs_link_spec=args.gcs_link,
-                        api_link_spec=args.api_link, gcs_serial_baud=args.gcs_serial, signing_key=args.signing_key)
+                       link=args.link, baud=args.baud, home=args.home, log_dir=args.log_dir, duration_s=args.duration,
+                       params_file=args.params, param_set=params, mavlink=list(args.mavlink),
+                       realtime=args.realtime, noise=not args.no_noise, wind_ned_m_s=args.wind,
+                       gust_std_m_s=args.gust_std, truth=args.truth, peer_timeout_s=args.peer_timeout,
+                       gps_fix_delay_s=8.0 if args.slow_start else 0.0, gcs_link_spec=args.gcs_link,
+                       api_link_spec=args.api_link, gcs_serial_baud=args.gcs_serial, signing_key=args.signing_key)
 
 
 def print_connect_info(v) -> None:
@@ -115,7 +125,10 @@ def print_summary(group: ProcessGroup, wall_s: float) -> None:
 
 
 def run(args) -> int:
+    from .preflight import check_spec
+
     spec = spec_from_args(args)
+    check_spec(spec)  # every file and value, before anything starts (InputError: one line, status 2)
     if args.scenario:
         from .scenario.sitl import fly
 

@@ -62,23 +62,32 @@ def tunable(axis: str, controller: str) -> tuple:
 
 
 def add_arguments(p) -> None:
+    from fcuemu.iolib import argtypes as at
+
+    from .airframes import airframe_arg
+
     p.add_argument("--axis", required=True, choices=("roll", "pitch", "yaw", "z", "x", "y"))
-    p.add_argument("--controller", default="pid", help="pid, pd, euler-pid, euler-pd or backstepping")
+    p.add_argument("--controller", default="pid", choices=("pid", "pd", "euler-pid", "euler-pd", "backstepping"),
+                   help="pid, pd, euler-pid, euler-pd or backstepping")
     p.add_argument("--objective", choices=("itae", "ise"), default="itae")
-    p.add_argument("--max-overshoot", type=float, default=None, metavar="P", help="peak overshoot limit, %%")
-    p.add_argument("--min-phase-margin", type=float, default=None, metavar="DEG",
+    p.add_argument("--max-overshoot", type=at.non_negative, default=None, metavar="P", help="peak overshoot limit, %%")
+    p.add_argument("--min-phase-margin", type=at.number(0, 180), default=None, metavar="DEG",
                    help="phase margin floor, deg (roll, pitch, yaw, z)")
-    p.add_argument("--budget", type=int, default=60, help="simulated steps the search may fly (default 60)")
-    p.add_argument("--airframe", default="luukkonen")
+    p.add_argument("--budget", type=at.int_range(2, 100_000), default=60,
+                   help="simulated steps the search may fly (default 60)")
+    p.add_argument("--airframe", default="luukkonen", type=airframe_arg)
     p.add_argument("--motor-model", choices=("lag", "dc"), default=None)
-    p.add_argument("--size", type=float, default=None, help="step size (deg for angles, m for x/y/z); default as analyze step")
-    p.add_argument("--settle", type=float, default=None, help="s from the hold (new gains) to the step")
-    p.add_argument("--record", type=float, default=None, help="s after the step")
-    p.add_argument("--wind", default="0,0,0", help="constant wind N,E,D m/s during the step")
-    p.add_argument("--torque", default="0,0,0", help="constant external torque X,Y,Z N m during the step")
+    p.add_argument("--size", type=at.number(), default=None,
+                   help="step size (deg for angles, m for x/y/z); default as analyze step")
+    p.add_argument("--settle", type=at.positive, default=None, help="s from the hold (new gains) to the step")
+    p.add_argument("--record", type=at.positive, default=None, help="s after the step")
+    p.add_argument("--wind", type=at.ned, default="0,0,0", help="constant wind N,E,D m/s during the step")
+    p.add_argument("--torque", type=at.vector(("X", "Y", "Z")), default="0,0,0",
+                   help="constant external torque X,Y,Z N m during the step")
     p.add_argument("--noise", action="store_true")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--start", default=None, metavar="FILE", help="start from this parameter file's values")
+    p.add_argument("--seed", type=at.int_range(0, 2**63 - 1), default=0)
+    p.add_argument("--start", default=None, metavar="FILE", type=at.existing_file("parameter file"),
+                   help="start from this parameter file's values")
     p.add_argument("--params", default=None, metavar="OUT", help="where to write the tuned parameter file "
                                                                  "(default REPORT/tuned_params.json)")
     p.add_argument("--report", default=None, metavar="DIR")
@@ -211,7 +220,7 @@ def param_file(values: dict, controller: str) -> dict:
 
 
 def run(args) -> int:
-    from .analyze.cli import _vec3, load_params_file
+    from .analyze.cli import load_params_file
     from .analyze.experiments import CONTROLLERS, StepConfig
     from .analyze.report import Report, pyplot
 
@@ -222,11 +231,15 @@ def run(args) -> int:
     size = None if args.size is None else (math.radians(args.size) if angle else args.size)
     base = load_params_file(args.start) if args.start else {}
     cfg = StepConfig(args.axis, args.controller, size, args.airframe, args.motor_model, args.noise, args.seed,
-                     _vec3(args.wind, "--wind"), _vec3(args.torque, "--torque"), settle_s=args.settle,
+                     args.wind, args.torque, settle_s=args.settle,
                      record_s=args.record, params=base)
     names = tunable(args.axis, args.controller)
     report_dir = args.report or os.path.join(os.getcwd(), "fcuemu-report", f"tune-{args.axis}-{args.controller}")
     out_path = args.params or os.path.join(report_dir, "tuned_params.json")
+    from .preflight import writable_dir
+
+    writable_dir("--report", report_dir)  # before the search, not after it
+    writable_dir("--params", os.path.dirname(os.path.abspath(out_path)))
     try:
         tuner = Tuner(cfg, names, args.objective, args.max_overshoot, args.min_phase_margin, base)
     except (ValueError, RuntimeError) as e:
@@ -285,9 +298,9 @@ def run(args) -> int:
         rep.write()
         return 1
     payload = param_file({**{n: v for n, v in base.items() if n not in names}, **best["values"]}, args.controller)
-    os.makedirs(os.path.dirname(os.path.abspath(out_path)), exist_ok=True)
-    with open(out_path, "w", encoding="utf-8") as f:
-        json.dump(payload, f, indent=1, sort_keys=True)
+    from fcuemu.iolib.files import atomic_write
+
+    atomic_write(out_path, json.dumps(payload, indent=1, sort_keys=True))
     rep.text(f"Parameter file: {out_path} (load with `fcuemu sitl --params {out_path}`).")
     rep.data["params_file"] = out_path
     rep.data["params"] = payload["params"]

@@ -157,11 +157,12 @@ class SimVehicle:
         """STATUSTEXTs received so far: (vehicle time s when seen, severity, text)."""
         return list(self._texts)
 
-    def command(self, command: int, *params, timeout_s: float = 5.0) -> int:
-        """COMMAND_LONG to the vehicle; returns the final MAV_RESULT (IN_PROGRESS extends the wait)."""
+    def command(self, command: int, *params, timeout_s: float = 5.0, accept=None) -> int:
+        """COMMAND_LONG to the vehicle; returns the final MAV_RESULT (IN_PROGRESS extends the wait).
+        `accept(ack)`: False for a final ACK that cannot be this exchange's (see `step`)."""
         p = [float(v) for v in params] + [math.nan] * (7 - len(params))
         return self._exchange(command, lambda confirmation: self.conn.mav.command_long_send(
-            self.sysid, 1, command, confirmation, *p), timeout_s)
+            self.sysid, 1, command, confirmation, *p), timeout_s, accept)
 
     def command_int(self, command: int, frame: int, p1, p2, p3, p4, x: int, y: int, z: float,
                     timeout_s: float = 5.0) -> int:
@@ -170,16 +171,30 @@ class SimVehicle:
             self.sysid, 1, frame, command, 0, 0, float(p1), float(p2), float(p3), float(p4), int(x), int(y),
             float(z)), timeout_s)
 
-    def _exchange(self, command: int, send, timeout_s: float) -> int:
+    def _drain(self) -> None:
+        """Drop what is queued from before an exchange (e.g. the late answer to a re-sent copy of the
+        last command, which a new exchange would take for its own), keeping the STATUSTEXTs."""
+        while True:
+            msg = self.conn.recv_match(blocking=False)
+            if msg is None:
+                return
+            if msg.get_type() == "STATUSTEXT" and msg.get_srcSystem() == self.sysid:
+                self._texts.append((self.time_us / 1e6, msg.severity, msg.text))
+
+    def _exchange(self, command: int, send, timeout_s: float, accept=None) -> int:
         """Send, and re-send each second (as a ground station does: an answer can be lost) until
-        the final COMMAND_ACK; `send(confirmation)`."""
+        the final COMMAND_ACK; `send(confirmation)`. A loaded machine can make the re-sent copy's
+        answer (the same final result, from the vehicle's memory of it) arrive after the first:
+        the queue is drained before a new exchange, and `accept` can refuse an ACK besides."""
+        self._drain()
         confirmation = 0
         deadline = time.monotonic() + timeout_s
         while True:
             send(confirmation)
             try:
                 ack = self.recv("COMMAND_ACK", min(1.0, max(0.05, deadline - time.monotonic())),
-                                lambda a: a.command == command and a.result != m.MAV_RESULT_IN_PROGRESS)
+                                lambda a: a.command == command and a.result != m.MAV_RESULT_IN_PROGRESS
+                                and (accept is None or accept(a)))
             except VehicleError:
                 if time.monotonic() >= deadline:
                     raise VehicleError(f"command {command}: no final COMMAND_ACK within {timeout_s:.1f} s")
@@ -188,8 +203,9 @@ class SimVehicle:
             self._last_ack = ack
             return ack.result
 
-    def _sim_control(self, action: int, n: float = math.nan, speed: float = math.nan, timeout_s: float = 10.0) -> None:
-        result = self.command(SIM_CONTROL_CMD, action, n, speed, timeout_s=timeout_s)
+    def _sim_control(self, action: int, n: float = math.nan, speed: float = math.nan, timeout_s: float = 10.0,
+                     accept=None) -> None:
+        result = self.command(SIM_CONTROL_CMD, action, n, speed, timeout_s=timeout_s, accept=accept)
         if result != m.MAV_RESULT_ACCEPTED:
             raise VehicleError(f"time control (action {action}) refused: MAV_RESULT {result}")
 
@@ -214,7 +230,10 @@ class SimVehicle:
         # Generous wall budget: n periods at the pacing speed (or, as fast as possible, at >= 2x).
         vehicle_s = n * self.period_us / 1e6
         budget = 10.0 + 1.5 * vehicle_s / (self.spec.speed if self.spec.speed > 0 else 2.0)
-        self._sim_control(SIM_STEP, float(n), timeout_s=budget)
+        start_ms = self.time_us / 1000
+        # An ACK still at the start time belongs to the step before (a re-sent copy's late answer).
+        self._sim_control(SIM_STEP, float(n), timeout_s=budget,
+                          accept=lambda a: n == 0 or a.result != m.MAV_RESULT_ACCEPTED or a.result_param2 > start_ms + 0.5)
         self.paused = True
         self.time_us += n * self.period_us
         reported_ms = self._last_ack.result_param2

@@ -141,7 +141,13 @@ class RunningVehicle:
 
 
 def start_vehicle(spec: VehicleSpec, group: ProcessGroup | None = None, ready_timeout_s: float = 30.0) -> RunningVehicle:
-    """Start (vserial,) sim and fcu; return once both report ready. On failure everything is stopped."""
+    """Start (vserial,) sim and fcu; return once both report ready. On failure everything is stopped.
+
+    The spec is checked first (tools/preflight.py): a bad value or file raises InputError before
+    anything is spawned."""
+    from .preflight import check_spec
+
+    check_spec(spec)
     group = group or ProcessGroup()
     tmpdir = tempfile.mkdtemp(prefix="fcuemu-")
     group.on_stop(lambda: shutil.rmtree(tmpdir, ignore_errors=True))

@@ -90,8 +90,11 @@ class Pump:
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--baud", type=int, default=921600, help="line rate in bit/s (8N1: baud/10 bytes/s)")
-    p.add_argument("--rate-scale", type=float, default=1.0,
+    from fcuemu.iolib import argtypes as at
+
+    p.add_argument("--baud", type=at.int_range(1, 100_000_000), default=921600,
+                   help="line rate in bit/s (8N1: baud/10 bytes/s)")
+    p.add_argument("--rate-scale", type=at.non_negative, default=1.0,
                    help="multiply the byte rate (the launcher's speed factor); 0 = unthrottled")
 
 
@@ -104,11 +107,14 @@ def run(args) -> int:
     stopping = []
     signal.signal(signal.SIGTERM, lambda *_: stopping.append(1))
     signal.signal(signal.SIGINT, lambda *_: stopping.append(1))
-    sys.stdout.write("@fcuemu " + json.dumps({"event": "ready", "process": "vserial", "a": pa, "b": pb,
-                                              "baud": args.baud, "pid": os.getpid()}) + "\n")
-    print(f"{pa} <-> {pb}  ({args.baud} baud, {rate:.0f} bytes/s{' unthrottled' if rate == 0 else ''})",
-          file=sys.stderr if not sys.stdout.isatty() else sys.stdout, flush=True)
-    sys.stdout.flush()
+    try:
+        sys.stdout.write("@fcuemu " + json.dumps({"event": "ready", "process": "vserial", "a": pa, "b": pb,
+                                                  "baud": args.baud, "pid": os.getpid()}) + "\n")
+        print(f"{pa} <-> {pb}  ({args.baud} baud, {rate:.0f} bytes/s{' unthrottled' if rate == 0 else ''})",
+              file=sys.stderr if not sys.stdout.isatty() else sys.stdout, flush=True)
+        sys.stdout.flush()
+    except BrokenPipeError:  # whoever started us is gone: nobody needs the pair
+        return 0
     pump = Pump(ma, mb, rate)
     pump.run(lambda: bool(stopping))
     for fd in (ma, sa, mb, sb):
@@ -117,7 +123,9 @@ def run(args) -> int:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="fcuemu vserial", description=__doc__.splitlines()[0])
+    from fcuemu.iolib.argtypes import Parser
+
+    p = Parser(prog="fcuemu vserial", description=__doc__.splitlines()[0])
     add_arguments(p)
     return run(p.parse_args(argv))
 

@@ -15,10 +15,12 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass, field, fields
 
+from fcuemu.iolib.argtypes import InputError
+
 DEFAULT_TXBUF = 2048
 
 
-class LinkSpecError(ValueError):
+class LinkSpecError(InputError):
     pass
 
 

@@ -10,6 +10,8 @@
   answers the sender with PARAM_ERROR (MAV_PARAM_ERROR_*: MAVSDK maps it to DoesNotExist,
   ValueOutOfRange, TypeMismatch at once instead of retrying) and then with the unchanged
   value as PARAM_VALUE (for clients that only compare the echo), plus a STATUSTEXT saying why.
+  A set the parameter file cannot store (a full disk) is refused the same way (PERMISSION_DENIED,
+  a CRITICAL STATUSTEXT): the vehicle never holds a value its file does not.
 - An unknown name or index in PARAM_REQUEST_READ gets PARAM_ERROR DOES_NOT_EXIST.
 """
 
@@ -18,6 +20,7 @@ from __future__ import annotations
 import struct
 
 from ..params import ParamError, INT32
+from ..params.registry import ParamSaveError
 from .dialect import mavlink as m
 
 _I = struct.Struct("<i")
@@ -28,6 +31,7 @@ VALUE_FRAME_BYTES = 64  # a PARAM_VALUE frame, signed, rounded up (pacing on slo
 ERR_DOES_NOT_EXIST = 1
 ERR_VALUE_OUT_OF_RANGE = 2
 ERR_TYPE_MISMATCH = 7
+ERR_NOT_STORED = m.MAV_PARAM_ERROR_PERMISSION_DENIED  # the parameter file could not be written (a full disk)
 
 
 def encode(value, ptype: str) -> tuple[float, int]:
@@ -97,6 +101,9 @@ class ParamServer:
                 code = ERR_VALUE_OUT_OF_RANGE
                 self.params.set(name, decode(msg.param_value, msg.param_type))
                 code = 0
+            except ParamSaveError as e:
+                self._error(ep, msg, name, self.params.index(name), ERR_NOT_STORED)
+                self.send_event(2, f"param set refused: {e}")
             except ParamError as e:
                 self._error(ep, msg, name, self.params.index(name), code or ERR_VALUE_OUT_OF_RANGE)
                 self.send_event(4, f"param set refused: {e}")

@@ -39,6 +39,7 @@ import sys
 import time
 import types
 
+from fcuemu.iolib.argtypes import InputError
 from fcuemu.iolib.files import atomic_write
 from fcuemu.iolib.signing import KEY_LEN, check_signature_keeping_streams, fingerprint, timestamp_now
 from fcuemu.iolib.signing import key_from_text as shared_key_from_text
@@ -50,7 +51,7 @@ SAVE_PERIOD_S = 5.0
 REPORT_PERIOD_S = 5.0
 
 
-class SigningError(ValueError):
+class SigningError(InputError):
     pass
 
 
@@ -102,11 +103,14 @@ class VehicleSigning:
     def save(self) -> None:
         """Key and newest timestamp, atomically; no file given: kept in memory only."""
         self.timestamp = self.current_timestamp()
+        self._write(self.key, self.timestamp)
+
+    def _write(self, key: bytes | None, timestamp: int) -> None:
+        """OSError (a full disk) leaves the file as it was: the old key and timestamp, whole."""
         if not self.path:
             return
-        atomic_write(self.path, json.dumps({"key": self.key.hex() if self.key else None, "timestamp": self.timestamp,
-                                            "fingerprint": fingerprint(self.key) if self.key else None}),
-                     mode=0o600)
+        atomic_write(self.path, json.dumps({"key": key.hex() if key else None, "timestamp": timestamp,
+                                            "fingerprint": fingerprint(key) if key else None}), mode=0o600)
         self._saved_wall = time.monotonic()
 
     # -- links ---------------------------------------------------------------------------
@@ -166,18 +170,19 @@ class VehicleSigning:
 
     # -- changes -----------------------------------------------------------------------------
     def enable(self, key: bytes, initial_timestamp: int = 0) -> None:
-        self.timestamp = max(self.current_timestamp(), int(initial_timestamp))
-        self.key = bytes(key)
+        """The new key, stored first: OSError (the file cannot be written) changes nothing."""
+        timestamp = max(self.current_timestamp(), int(initial_timestamp))
+        self._write(bytes(key), timestamp)
+        self.timestamp, self.key = timestamp, bytes(key)
         for lk in self.links:
             self._apply(lk)
-        self.save()
 
     def disable(self) -> None:
-        self.timestamp = self.current_timestamp()
-        self.key = None
+        timestamp = self.current_timestamp()
+        self._write(None, timestamp)
+        self.timestamp, self.key = timestamp, None
         for lk in self.links:
             self._apply(lk)
-        self.save()
 
     def setup_message(self, ep, msg) -> tuple[bool, str]:
         """SETUP_SIGNING from `ep`: (applied, text for the ground)."""
@@ -187,12 +192,15 @@ class VehicleSigning:
             return False, (f"SETUP_SIGNING refused on link {name}: not a trusted link "
                            "(serial, or a link spec with 'trusted')")
         key = bytes(msg.secret_key)
-        if not any(key) and msg.initial_timestamp == 0:
-            self.disable()
-            return True, f"MAVLink signing disabled (from link {name})"
-        if len(key) != KEY_LEN:
-            return False, "SETUP_SIGNING refused: the key must be 32 bytes"
-        self.enable(key, msg.initial_timestamp)
+        try:
+            if not any(key) and msg.initial_timestamp == 0:
+                self.disable()
+                return True, f"MAVLink signing disabled (from link {name})"
+            if len(key) != KEY_LEN:
+                return False, "SETUP_SIGNING refused: the key must be 32 bytes"
+            self.enable(key, msg.initial_timestamp)
+        except OSError as e:
+            return False, f"SETUP_SIGNING refused: cannot save the signing state to {self.path}: {e.strerror or e}"
         where = f"saved to {self.path}" if self.path else "not persisted (no --params / --signing-file)"
         return True, f"MAVLink signing enabled, key {fingerprint(key)}, {where}"
 

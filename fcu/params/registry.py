@@ -19,6 +19,7 @@ import struct
 from dataclasses import dataclass
 from typing import Callable, Iterable
 
+from fcuemu.iolib.argtypes import InputError, suggest
 from fcuemu.iolib.files import atomic_write
 
 INT32 = "INT32"
@@ -27,8 +28,12 @@ _INT32_MIN, _INT32_MAX = -(2**31), 2**31 - 1
 _F32 = struct.Struct("<f")
 
 
-class ParamError(ValueError):
+class ParamError(InputError):
     """A rejected lookup or set; the message says why in one line."""
+
+
+class ParamSaveError(ParamError):
+    """A set refused because the parameter file could not be written (a full disk): nothing changed."""
 
 
 def to_float32(value: float) -> float:
@@ -158,12 +163,12 @@ class ParamRegistry:
             raise ParamError(f"unknown parameter {name!r}")
         stored = d.check(value)
         if stored != self._values[name] or type(stored) is not type(self._values[name]):
+            if self._path is not None:  # stored first: a value is never set that the file does not hold
+                self._save(self._path, {**self._values, name: stored}, name)
             self._values[name] = stored
             self.version += 1
             for cb in self._listeners:
                 cb(name, stored)
-            if self._path is not None:
-                self.save(self._path)
         return stored
 
     def set_defaults(self, values: dict) -> None:
@@ -197,27 +202,77 @@ class ParamRegistry:
         return warnings
 
     def load(self, path: str) -> list[str]:
-        try:
-            with open(path, encoding="utf-8") as f:
-                data = json.load(f)
-        except (OSError, json.JSONDecodeError) as e:
-            raise ParamError(f"cannot read parameter file {path}: {e}") from None
-        values = data.get("params", data) if isinstance(data, dict) else None
-        if not isinstance(values, dict):
-            raise ParamError(f"parameter file {path}: expected a JSON object of name -> value")
-        warnings = []
+        """Apply a parameter file; every entry is checked first (files.py), and a file with a problem
+        (an unknown name, a value out of range, not JSON) raises ParamError with nothing applied."""
+        values = read_param_file(path, self.defs)
         saved_path, self._path = self._path, None
         try:
             for name, value in values.items():
-                try:
-                    self.set(name, value)
-                except ParamError as e:
-                    warnings.append(str(e))
+                self.set(name, value)
         finally:
             self._path = saved_path
-        return warnings
+        return []
 
     def save(self, path: str) -> None:
         """Write the non-default values atomically: a kill never leaves a torn file."""
-        atomic_write(path, json.dumps({"format": "fcuemu-params-1", "params": self.changed()},
-                                      indent=1, sort_keys=True))
+        self._save(path, self._values)
+
+    def _save(self, path: str, values: dict, name: str | None = None) -> None:
+        changed = {n: v for n, v in values.items() if v != self._defaults[n]}
+        try:
+            atomic_write(path, json.dumps({"format": "fcuemu-params-1", "params": changed}, indent=1, sort_keys=True))
+        except OSError as e:
+            what = f"{name}: not set: " if name else ""
+            raise ParamSaveError(f"{what}cannot write the parameter file {path}: {e.strerror or e}") from None
+
+
+# -- parameter files, read strictly ----------------------------------------------------------------
+# A file is a JSON object, either fcuemu's own {"format": "fcuemu-params-1", "params": {NAME: value}}
+# or a plain {NAME: value}: the persisted --params file, --defaults, tuned parameter files. Every
+# name must be defined, every value a number of its type inside its range; the first problem is a
+# ParamError naming the file, the parameter and what is allowed, and nothing of the file is applied.
+FORMAT = "fcuemu-params-1"
+
+
+def read_param_file(path: str, defs: dict, what: str = "parameter file") -> dict:
+    """{name: stored value} of a parameter file, every entry checked against `defs` (name -> ParamDef)."""
+    try:
+        with open(path, encoding="utf-8") as f:
+            data = json.load(f)
+    except IsADirectoryError:
+        raise ParamError(f"{what} {path}: a directory, not a JSON file") from None
+    except OSError as e:
+        raise ParamError(f"cannot read {what} {path}: {e.strerror or e}") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+        raise ParamError(f"{what} {path}: not valid JSON: {e}") from None
+    return check_param_values(data, path, defs, what)
+
+
+def check_param_values(data, path: str, defs: dict, what: str = "parameter file") -> dict:
+    if not isinstance(data, dict):
+        raise ParamError(f"{what} {path}: expected a JSON object ({{\"format\": \"{FORMAT}\", \"params\": "
+                         f"{{NAME: value}}}} or {{NAME: value}}), got {type(data).__name__}")
+    if "params" in data or "format" in data:
+        extra = sorted(set(data) - {"format", "params"})
+        if extra:
+            raise ParamError(f"{what} {path}: {extra[0]}: unknown key (allowed: format, params)")
+        if data.get("format", FORMAT) != FORMAT:
+            raise ParamError(f"{what} {path}: format: {data['format']!r} is not {FORMAT!r}")
+        values = data.get("params", {})
+        prefix = "params."
+        if not isinstance(values, dict):
+            raise ParamError(f"{what} {path}: params: must be an object of NAME: value")
+    else:
+        values, prefix = data, ""
+    out = {}
+    for name, value in values.items():
+        d = defs.get(name)
+        if d is None:
+            raise ParamError(f"{what} {path}: {prefix}{name}: unknown parameter{suggest(name, defs)}")
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ParamError(f"{what} {path}: {prefix}{name}: must be a number (got {value!r})")
+        try:
+            out[name] = d.check(value)
+        except ParamError as e:
+            raise ParamError(f"{what} {path}: {prefix}{name}: {str(e).removeprefix(name + ': ')}") from None
+    return out

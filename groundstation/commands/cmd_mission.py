@@ -24,7 +24,7 @@ def _load_plan(path: str) -> planfile.Mission:
 
 
 def cmd_mission_upload(s: Session, a) -> dict:
-    mission = _load_plan(a.file)
+    mission = getattr(a, "preloaded", {}).get("mission") or _load_plan(a.file)
     t0 = time.monotonic()
     try:
         info = s.missions.upload(mission.items, progress=lambda d, n: s.out.progress("upload", d, n))

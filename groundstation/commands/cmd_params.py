@@ -83,6 +83,11 @@ def cmd_param_save(s: Session, a) -> dict:
     return {"file": a.file, "count": len(sel)}
 
 
+def _preloaded(a):
+    entries = getattr(a, "preloaded", {}).get("params")
+    return entries if entries is not None else _load_params_file(a.file)
+
+
 def _load_params_file(path: str):
     try:
         return paramfile.load(path)
@@ -91,7 +96,7 @@ def _load_params_file(path: str):
 
 
 def cmd_param_load(s: Session, a) -> dict:
-    entries = _load_params_file(a.file)
+    entries = _preloaded(a)
     allp = _fetch_all(s)
     changed, unchanged, failed = [], 0, []
     for e in entries:
@@ -128,7 +133,7 @@ def cmd_param_load(s: Session, a) -> dict:
 
 
 def cmd_param_diff(s: Session, a) -> dict:
-    entries = _load_params_file(a.file)
+    entries = _preloaded(a)
     allp = _fetch_all(s)
     diffs = paramfile.diff({n: (p.value, p.ptype) for n, p in allp.items()}, entries)
     for d in diffs:

@@ -12,6 +12,7 @@ from ..session import (EXIT_FILE, EXIT_LINK_LOST, EXIT_OK, EXIT_USAGE, GcsError,
                        open_session)
 from .cmd_mission import _mission_error
 from .cmd_params import _param_error
+from .preload import preload
 
 NO_VEHICLE = {"log", "plot", "vehicles"}
 
@@ -29,6 +30,7 @@ def run_parsed(a, session: Session | None, out: Output) -> int:
     """Run one parsed command; print its document / error; return the exit code."""
     label = command_label(a)
     try:
+        preload(a)  # files read and arguments judged before the link is opened
         if session is None and a.command not in NO_VEHICLE and not getattr(a, "no_vehicle", False):
             with _closing(open_session(a, out)) as s:
                 doc = a.handler(s, a)

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import argparse
 
+from fcuemu.iolib.argtypes import raise_usage
+
 COMMAND_TREE = {
     "status": None, "watch": None, "arm": None, "disarm": None, "takeoff": None, "land": None, "rtl": None,
     "hold": None, "mode": None, "goto": None, "link": None, "wait": None, "vehicles": None,
@@ -24,4 +26,4 @@ class Parser(argparse.ArgumentParser):
     """argparse that raises instead of exiting with status 2 (2 means 'no vehicle' here)."""
 
     def error(self, message):
-        raise UsageError(f"{self.prog}: {message}")
+        raise_usage(self, message, UsageError)  # one line, with a "did you mean" where one is close

@@ -12,7 +12,6 @@ import os
 os.environ["MAVLINK20"] = "1"
 
 import re
-import struct
 import time
 from dataclasses import dataclass
 
@@ -57,27 +56,36 @@ def list_logs(directory: str | None = None) -> list[dict]:
     return out
 
 
-def info(path: str) -> dict:
-    """Message counts and time span of a tlog (by source system)."""
+def _messages(path: str, types=None):
+    """The messages of a tlog, by pymavlink's reader. Whatever that reader trips over in a file that
+    is not a tlog (it raises more than one kind of error on garbage) is a LogError naming the file;
+    frames of unknown ids (garbage that looks like a frame) are skipped, as are BAD_DATA."""
     from pymavlink import mavutil
 
-    if not os.path.exists(path):
-        raise LogError(f"no such log: {path}")
-    mlog = mavutil.mavlink_connection(path)
+    if not os.path.isfile(path):
+        raise LogError(f"no such log: {path}" if not os.path.exists(path) else f"{path}: not a file")
+    try:
+        mlog = mavutil.mavlink_connection(path)
+        while True:
+            m = mlog.recv_match(type=types)
+            if m is None:
+                return
+            if m.get_type() != "BAD_DATA" and not m.get_type().startswith("UNKNOWN_"):
+                yield m
+    except OSError as e:
+        raise LogError(f"cannot read {path}: {e.strerror or e}") from None
+    except Exception as e:  # noqa: BLE001 - pymavlink's reader on a file that is not a tlog
+        raise LogError(f"{path}: not a tlog (pymavlink's reader cannot parse it: {type(e).__name__})") from None
+
+
+def info(path: str) -> dict:
+    """Message counts and time span of a tlog (by source system)."""
     counts: dict = {}
     sources: dict = {}
     first = last = None
     n = 0
-    while True:
-        try:
-            m = mlog.recv_match()
-        except (struct.error, ValueError) as e:
-            raise LogError(f"{path}: not a readable tlog ({e})") from None
-        if m is None:
-            break
+    for m in _messages(path):
         t = m.get_type()
-        if t == "BAD_DATA":
-            continue
         n += 1
         counts[t] = counts.get(t, 0) + 1
         src = f"{m.get_srcSystem()}/{m.get_srcComponent()}"
@@ -86,7 +94,10 @@ def info(path: str) -> dict:
         if ts is not None:
             first = ts if first is None else first
             last = ts
-    return {"path": path, "bytes": os.path.getsize(path), "messages": n, "duration_s": (last - first) if n else 0.0,
+    size = os.path.getsize(path)
+    if n == 0 and size > 0:
+        raise LogError(f"{path}: not a tlog (no MAVLink frame in its {size} bytes)")
+    return {"path": path, "bytes": size, "messages": n, "duration_s": (last - first) if n else 0.0,
             "start_unix": first, "counts": dict(sorted(counts.items())), "sources": sources}
 
 
@@ -108,22 +119,11 @@ def parse_field(text: str) -> FieldSpec:
 
 def read_series(path: str, fields, sysid: int | None = None, exclude_sysid: int | None = 255) -> dict:
     """{field text: (times s from log start, values)} for the given FieldSpecs."""
-    from pymavlink import mavutil
-
-    if not os.path.exists(path):
-        raise LogError(f"no such log: {path}")
     types = {f.msg for f in fields}
-    mlog = mavutil.mavlink_connection(path)
     series = {f.text: ([], []) for f in fields}
     t0 = None
     seen_types = set()
-    while True:
-        try:
-            m = mlog.recv_match(type=list(types))
-        except (struct.error, ValueError) as e:
-            raise LogError(f"{path}: not a readable tlog ({e})") from None
-        if m is None:
-            break
+    for m in _messages(path, list(types)):
         src = m.get_srcSystem()
         if sysid is not None and src != sysid:
             continue

@@ -186,9 +186,13 @@ def parse(text: str, path: str = "<params>") -> list[ParamEntry]:
 def load(path: str) -> list[ParamEntry]:
     try:
         with open(path, encoding="utf-8") as f:
-            return parse(f.read(), path)
+            text = f.read()
     except OSError as e:
         raise ParamFileError(f"cannot read {path}: {e.strerror or e}") from None
+    except UnicodeDecodeError:
+        raise ParamFileError(f"{path}: not a text file (a parameter file is QGC .params, NAME VALUE lines "
+                             "or JSON)") from None
+    return parse(text, path)
 
 
 def matches(name: str, pattern: str | None) -> bool:

@@ -178,6 +178,8 @@ def load(path: str) -> Mission:
             text = f.read()
     except OSError as e:
         raise PlanError(f"cannot read {path}: {e.strerror or e}") from None
+    except UnicodeDecodeError:
+        raise PlanError(f"{path}: not a text file (a mission is a QGC .plan or QGC WPL 110 file)") from None
     return parse(text, path)
 
 

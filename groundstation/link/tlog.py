@@ -8,12 +8,14 @@ and every frame it receives.
 
 from __future__ import annotations
 
+import sys
+
 from fcuemu.iolib.tlog import TlogWriter
 
 
 class SessionTlog:
     def __init__(self, path: str, mav):
-        self.writer = TlogWriter(path)
+        self.writer = TlogWriter(path, on_error=lambda text: sys.stderr.write(f"gcs: session log {text}\n"))
         mav.set_send_callback(self._on_sent)
 
     def _on_sent(self, msg, *args, **kwargs) -> None:

@@ -112,7 +112,10 @@ def parse(text: str) -> Condition:
     name = m.group("name").lower()
     name = ALIASES.get(name, name)
     if name not in VARIABLES:
-        raise ConditionError(f"unknown condition variable {m.group('name')!r}; known: {', '.join(sorted(VARIABLES))}")
+        from fcuemu.iolib.argtypes import suggest
+
+        raise ConditionError(f"unknown condition variable {m.group('name')!r}{suggest(name, VARIABLES)}; "
+                             f"known: {', '.join(sorted(VARIABLES))}")
     kind = VARIABLES[name][0]
     negate = bool(m.group("neg"))
     op = m.group("op")

@@ -45,7 +45,10 @@ def normalize(name: str) -> str:
         return key
     if key in ALIASES:
         return ALIASES[key]
-    raise UnknownMode(f"unknown flight mode {name!r} (PX4 modes: {', '.join(COMMAND_MODES)})")
+    from fcuemu.iolib.argtypes import suggest
+
+    raise UnknownMode(f"unknown flight mode {name!r}{suggest(key, list(PX4_MODES) + list(ALIASES))} "
+                      f"(PX4 modes: {', '.join(COMMAND_MODES)})")
 
 
 def custom_mode(name: str) -> int:

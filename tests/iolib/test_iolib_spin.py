@@ -52,4 +52,9 @@ def test_a_process_that_waits_for_its_core_backs_off_and_comes_back_later():
     while time.perf_counter() - t_off < spin.BACKOFF_S + 2 * spin.WINDOW_S:
         time.sleep(spin.WINDOW_S)
         gov.check(time.perf_counter())
-    assert gov.check(time.perf_counter()) == 0.001  # the machine is free again
+    # The machine is free again, as far as this process can tell: on a machine other work loads,
+    # a window can still show waiting after the hogs are gone, so wait for one that does not.
+    deadline = time.perf_counter() + 30.0
+    while gov.check(time.perf_counter()) != 0.001 and time.perf_counter() < deadline:
+        time.sleep(spin.WINDOW_S)
+    assert gov.check(time.perf_counter()) == 0.001

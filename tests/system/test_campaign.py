@@ -115,16 +115,11 @@ def results(out: str) -> dict:
 
 def comparable(r: dict) -> dict:
     """A result without what legitimately differs between two flights of the same run (wall times, how many
-    attempts, lockstep counters, and the code fingerprint, which an edit elsewhere in a shared work tree
-    changes)."""
+    attempts, the lockstep counters, and the code fingerprint, which an edit elsewhere in a shared work tree
+    changes). The counters say how often the sim re-sent a step to an fcu that stalled > 100 ms (a loaded
+    machine); a re-sent step is idempotent (the fcu answers a repeated sample from cache and drops the GPS
+    and battery that came with it again), so the flight itself must not differ: every run is compared."""
     return {k: v for k, v in r.items() if k not in ("timing", "attempts", "previous_errors", "code", "lockstep")}
-
-
-def undisturbed(r: dict) -> bool:
-    """The run's sim and fcu never lost a step's exchange (no resend, no stale answer). A run whose fcu
-    stalled > 100 ms (an overloaded machine) is re-sent steps, and today that changes the flight: a
-    lockstep determinism bug outside the campaign code, so such runs are not compared."""
-    return r.get("lockstep") == {"resends": 0, "stale_controls": 0, "bad_frames": 0}
 
 
 def test_200_runs_over_seeds_and_wind_pass_on_2_cores_and_the_report_shows_the_distributions(tmp_path):
@@ -274,11 +269,8 @@ def test_the_ray_engine_gives_the_same_per_run_results_as_the_local_engine(tmp_p
     assert "on ray x2" in out_b
     ra, rb = results(local), results(ray_out)
     assert sorted(ra) == sorted(rb) and len(ra) == 6
-    compared = [rid for rid in ra if undisturbed(ra[rid]) and undisturbed(rb[rid])]
-    print(f"compared {len(compared)} of 6 runs; lockstep disturbed (not compared): "
-          f"{[(rid, ra[rid].get('lockstep'), rb[rid].get('lockstep')) for rid in ra if rid not in compared]}")
-    assert len(compared) >= 3, "the machine is too loaded to compare the engines"
-    for rid in compared:
+    print("lockstep counters (local, ray):", {rid: (ra[rid].get("lockstep"), rb[rid].get("lockstep")) for rid in ra})
+    for rid in ra:
         assert comparable(ra[rid]) == comparable(rb[rid]), rid
         assert rb[rid]["timing"]["engine"] == "ray"
         sa, sb = np.load(os.path.join(local, f"{rid}.npz")), np.load(os.path.join(ray_out, f"{rid}.npz"))

@@ -14,15 +14,16 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import math
 import os
 import sys
 
 import numpy as np
 
+from fcuemu.iolib import argtypes as at
 from fcuemu.iolib.args import parse_assignments
 
+from ..airframes import airframe_arg
 from .experiments import AXES, AXIS_DEFAULTS, CONTROLLERS, INTEGRAL_PARAMS, StepConfig, resolve_airframe, run_step
 from .report import Report, fmt_complex, pyplot
 
@@ -34,30 +35,32 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     s = sub.add_parser("step", help="closed-loop step responses in lockstep MIL, controllers side by side")
     s.add_argument("--axis", default="roll", help=f"one or more of {','.join(AXES)} (comma-separated)")
     _common(s)
-    s.add_argument("--size", type=float, default=None,
+    s.add_argument("--size", type=at.number(), default=None,
                    help="step size: deg for roll/pitch/yaw, m for x/y/z (z up); default " +
                         ", ".join(f"{a} {math.degrees(v[0]) if a in ('roll', 'pitch', 'yaw') else v[0]:g}"
                                   for a, v in AXIS_DEFAULTS.items()))
     s.add_argument("--wind", default="0,0,0", help="constant wind N,E,D m/s from the hold on (a force through drag)")
     s.add_argument("--torque", default="0,0,0", help="constant external body torque X,Y,Z N m (FRD) from the hold on")
     s.add_argument("--noise", action="store_true", help="sensor noise on (default off)")
-    s.add_argument("--seed", type=int, default=0)
-    s.add_argument("--alt", type=float, default=5.0, help="hover height for the step (m)")
-    s.add_argument("--settle", type=float, default=None, help="s from the OFFBOARD hold (and the disturbance) to the step")
-    s.add_argument("--record", type=float, default=None, help="s recorded after the step")
+    s.add_argument("--seed", type=at.int_range(0, 2**63 - 1), default=0)
+    s.add_argument("--alt", type=at.number(0.5, 1000), default=5.0, help="hover height for the step (m)")
+    s.add_argument("--settle", type=at.positive, default=None,
+                   help="s from the OFFBOARD hold (and the disturbance) to the step")
+    s.add_argument("--record", type=at.positive, default=None, help="s recorded after the step")
     s.add_argument("--no-linear", action="store_true", help="do not overlay the linear prediction (roll/pitch/yaw/z)")
     s = sub.add_parser("linear", help="hover linearisation: transfer functions, poles/zeros, Bode, margins, bandwidth")
     s.add_argument("--axis", default="roll,pitch,yaw,z", help="roll, pitch, yaw, z (comma-separated)")
     _common(s)
     s.add_argument("--mil-check", action="store_true", help="compare the linear step with a small MIL step per loop")
     s = sub.add_parser("open-loop", help="seed 001's open-loop study: rotor / voltage steps through the replay path")
-    s.add_argument("--airframe", default="seed001")
+    s.add_argument("--airframe", default="seed001", type=airframe_arg)
     s.add_argument("--motor-model", choices=("lag", "dc"), default=None, help="override the airframe's motor model")
-    s.add_argument("--delta", type=float, default=1.0, help="step size, %% of the hover rotor speed")
-    s.add_argument("--duration", type=float, default=1.5, help="s after the step")
+    s.add_argument("--delta", type=at.number(0, 100, lo_open=True), default=1.0,
+                   help="step size, %% of the hover rotor speed")
+    s.add_argument("--duration", type=at.number(0, 600, lo_open=True), default=1.5, help="s after the step")
     s.add_argument("--report", default=None, metavar="DIR")
     s = sub.add_parser("motor", help="the DC motor model's step responses (ODE, plant, first-order lag)")
-    s.add_argument("--airframe", default="seed001", help="an airframe with [motors.dc] constants")
+    s.add_argument("--airframe", default="seed001", type=airframe_arg, help="an airframe with [motors.dc] constants")
     s.add_argument("--report", default=None, metavar="DIR")
 
 
@@ -65,47 +68,47 @@ def _common(s) -> None:
     s.add_argument("--controller", default=DEFAULT_CONTROLLERS,
                    help=f"one or more of {','.join(CONTROLLERS)} (comma-separated; pd = the law with "
                         f"{', '.join(INTEGRAL_PARAMS)} zeroed)")
-    s.add_argument("--airframe", default="luukkonen")
+    s.add_argument("--airframe", default="luukkonen", type=airframe_arg)
     s.add_argument("--motor-model", choices=("lag", "dc"), default=None, help="override the airframe's motor model")
-    s.add_argument("--params", default=None, metavar="FILE", help="a parameter file (fcuemu-params-1 JSON) on top")
+    s.add_argument("--params", default=None, metavar="FILE", type=at.existing_file("parameter file"),
+                   help="a parameter file (fcuemu-params-1 JSON) on top")
     s.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="a parameter on top")
     s.add_argument("--report", default=None, metavar="DIR")
 
 
 def _vec3(text: str, what: str) -> tuple:
     try:
-        v = tuple(float(x) for x in text.split(","))
-    except ValueError:
-        v = ()
-    if len(v) != 3:
-        raise SystemExit(f"fcuemu analyze: {what} takes three comma-separated numbers, got {text!r}")
-    return v
+        return at.vector(("X", "Y", "Z"))(text)
+    except at.ArgumentTypeError as e:
+        raise at.InputError(f"{what}: {e}") from None
 
 
 def load_params_file(path: str) -> dict:
-    with open(path, encoding="utf-8") as f:
-        data = json.load(f)
-    values = data.get("params", data) if isinstance(data, dict) else None
-    if not isinstance(values, dict):
-        raise SystemExit(f"fcuemu analyze: {path}: expected {{\"format\": \"fcuemu-params-1\", \"params\": {{...}}}}")
-    return values
+    """A parameter file's values, every entry checked against the firmware's definitions (ParamError)."""
+    from fcuemu.fcu.params.registry import all_definitions, read_param_file
+
+    return read_param_file(path, all_definitions())
 
 
 def extra_params(args) -> dict:
+    from fcuemu.iolib.schema import SchemaError
+
+    from ..scenario.schema import check_params
+
     out = load_params_file(args.params) if getattr(args, "params", None) else {}
     try:
-        out.update(parse_assignments(getattr(args, "set", []), "--set"))
-    except ValueError as e:
-        raise SystemExit(f"fcuemu analyze: {e}") from None
+        sets = parse_assignments(getattr(args, "set", []), "--set")
+        out.update(check_params(sets, "--set"))
+    except (ValueError, SchemaError) as e:
+        raise at.InputError(str(e).replace("--set.", "--set ", 1)) from None
     return out
 
 
 def _list(text: str, allowed, what: str) -> list:
-    items = [x.strip() for x in text.split(",") if x.strip()]
-    bad = [x for x in items if x not in allowed]
-    if bad or not items:
-        raise SystemExit(f"fcuemu analyze: unknown {what} {', '.join(bad) or text!r} (one of {', '.join(allowed)})")
-    return items
+    try:
+        return at.one_of_list(allowed, what)(text)
+    except at.ArgumentTypeError as e:
+        raise at.InputError(f"--{what}: {e}") from None
 
 
 def run(args) -> int:
@@ -221,12 +224,13 @@ def _dominant(poles_s) -> str:
 
 
 def run_linear_cmd(args) -> int:
+    axes = _list(args.axis, ("roll", "pitch", "yaw", "z"), "axis")  # the options first: scipy takes seconds
+    ctrls = _list(args.controller, tuple(CONTROLLERS), "controller")
+    extra = extra_params(args)
+
     from .linear import analyse_axis
     from .linear_plant import analytic_plant, firmware_params, linearise_plant
 
-    axes = _list(args.axis, ("roll", "pitch", "yaw", "z"), "axis")
-    ctrls = _list(args.controller, tuple(CONTROLLERS), "controller")
-    extra = extra_params(args)
     af = resolve_airframe(args.airframe, args.motor_model)
     rep = Report(_report_dir(args, "analyze-linear"), f"fcuemu analyze linear: {af.name} at hover")
     lp = linearise_plant(af, firmware_params(af, "pid", extra))

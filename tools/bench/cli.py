@@ -24,12 +24,18 @@ GOALS = {
 }
 
 
+BENCHES = ("lockstep_udp", "lockstep_pty", "mil", "micro", "realtime", "mavsdk", "mission", "start")
+
+
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--runs", type=int, default=3, help="repetitions per measurement (median reported)")
-    p.add_argument("--seconds", type=float, default=60.0, help="vehicle seconds per lockstep/MIL/real-time run")
+    from fcuemu.iolib import argtypes as at
+
+    p.add_argument("--runs", type=at.int_range(1, 1000), default=3, help="repetitions per measurement (median reported)")
+    p.add_argument("--seconds", type=at.number(0, 86_400, lo_open=True), default=60.0,
+                   help="vehicle seconds per lockstep/MIL/real-time run")
     p.add_argument("--out", default="BENCHMARKS.md", help="markdown file to write")
-    p.add_argument("--only", default="", help="comma-separated subset: lockstep_udp, lockstep_pty, mil, micro, "
-                   "realtime, mavsdk, mission, start")
+    p.add_argument("--only", default=None, type=at.one_of_list(BENCHES, "benchmark"),
+                   help="comma-separated subset: " + ", ".join(BENCHES))
 
 
 def machine() -> str:
@@ -69,8 +75,10 @@ def run(args) -> int:
     from .control import run as control_run
     from .plant import measure as plant_measure
 
-    wanted = set(filter(None, args.only.split(","))) or {"lockstep_udp", "lockstep_pty", "mil", "micro", "realtime",
-                                                         "mavsdk", "mission", "start"}
+    from ..preflight import writable_dir
+
+    writable_dir("--out", os.path.dirname(os.path.abspath(args.out)))
+    wanted = set(args.only or BENCHES)
     results: dict[str, dict] = {}
     notes: dict[str, str] = {}
     t0 = time.monotonic()

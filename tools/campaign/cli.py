@@ -16,6 +16,8 @@ import signal
 import sys
 import time
 
+from fcuemu.iolib import argtypes as at
+
 from . import report as report_mod
 from .spec import CampaignError, load
 from .store import MANIFEST, Store, write_json
@@ -25,7 +27,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("file", metavar="FILE.toml", help="the campaign file")
     p.add_argument("--engine", choices=("local", "ray"), default="local",
                    help="local: processes on this machine (default); ray: Ray tasks (pip install 'fcuemu[cluster]')")
-    p.add_argument("--jobs", "-j", type=int, default=None, help="runs at a time (default: the cores / the cluster's CPUs)")
+    p.add_argument("--jobs", "-j", type=at.int_range(1, 4096), default=None, help="runs at a time (default: the cores / the cluster's CPUs)")
     p.add_argument("--out", default=None, help="results directory (default runs/campaign-NAME[-mil])")
     p.add_argument("--resume", action="store_true", help="keep the finished runs in --out, run only the others")
     p.add_argument("--fresh", action="store_true", help="discard this campaign's results in --out first")
@@ -33,9 +35,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--only", nargs="+", default=None, metavar="RUN_ID", help="run just these (ids or indices)")
     p.add_argument("--list", action="store_true", help="print the runs and exit")
     p.add_argument("--address", default=None, help="Ray cluster address (default $RAY_ADDRESS, else a local Ray)")
-    p.add_argument("--timeout", type=float, default=None, help="wall seconds per run attempt (overrides the file)")
-    p.add_argument("--retries", type=int, default=None, help="attempts after an error (overrides the file)")
-    p.add_argument("--window", type=int, default=None, help="ray: tasks in flight (default 2 x CPUs)")
+    p.add_argument("--timeout", type=at.positive, default=None, help="wall seconds per run attempt (overrides the file)")
+    p.add_argument("--retries", type=at.int_range(0, 100), default=None, help="attempts after an error (overrides the file)")
+    p.add_argument("--window", type=at.int_range(1, 100_000), default=None, help="ray: tasks in flight (default 2 x CPUs)")
     p.add_argument("--no-report", action="store_true", help="skip the report (results only)")
 
 
@@ -67,6 +69,9 @@ def run(args) -> int:
             return 2
         selected = [by_key[k] for k in args.only]
     out = args.out or os.path.join("runs", f"campaign-{campaign.name}" + ("-mil" if campaign.mode == "mil" else ""))
+    from ..preflight import writable_dir
+
+    writable_dir("--out", out)
     store = Store(out)
     ids = [rs.run_id for rs in runs]
     done: dict = {}
@@ -195,8 +200,8 @@ def _print_summary(rep: dict, paths: dict, t: dict) -> None:
               f"{t['run_s_mean']:.2f} s per run process, engine overhead {t['overhead_s_per_run'] * 1000:.0f} ms per run "
               f"(engine start-up {t['startup_s']:.1f} s)")
     if rep.get("lockstep_disturbed"):
-        print(f"  warning: lockstep disturbed in {len(rep['lockstep_disturbed'])} runs (an overloaded machine): "
-              f"they may not reproduce bit for bit; see the report")
+        print(f"  note: lockstep re-sent steps in {len(rep['lockstep_disturbed'])} runs (a loaded machine; "
+              f"re-sent steps are idempotent, the flights are the same; see the report)")
     for name, d in rep["metrics"].items():
         if d.get("n"):
             print(f"  {name}: p50 {d['p50']:.4g}  p95 {d['p95']:.4g}  max {d['max']:.4g}")

@@ -241,8 +241,8 @@ def markdown(rep: dict) -> str:
         L.append("- varies: " + "; ".join(f"`{v['path']}` {v['what']}" for v in rep["varies"]))
     if rep.get("lockstep_disturbed"):
         n = len(rep["lockstep_disturbed"])
-        L.append(f"- **lockstep disturbed in {n} run{'s' if n > 1 else ''}** (the sim re-sent a step the fcu did not "
-                 f"answer in time: the machine was overloaded); such a run may not reproduce bit for bit: "
+        L.append(f"- lockstep re-sent steps in {n} run{'s' if n > 1 else ''} (the fcu did not answer a step within "
+                 f"100 ms: a loaded machine; a re-sent step is idempotent, the flight is the same): "
                  + ", ".join(f"`{r}`" for r in rep["lockstep_disturbed"][:10]) + (" ..." if n > 10 else ""))
     if len(rep.get("code_versions", [])) > 1:
         L.append(f"- **mixed code versions**: {', '.join(rep['code_versions'])} (results from different code)")

@@ -77,7 +77,11 @@ class Campaign:
             for s in range(self.samples):
                 index = g * self.samples + s
                 varied = {**point, **draws[s]}
-                spec = build_run(self, {**self.overrides, **varied})
+                try:
+                    spec = build_run(self, {**self.overrides, **varied})
+                except (scenario_format.ScenarioError, ValueError, TypeError, KeyError, IndexError) as e:
+                    what = ", ".join(f"{k} = {v!r}" for k, v in varied.items()) or "no varied values"
+                    raise ValueError(f"run {index} ({what}): {e}") from None
                 digest = hashlib.sha256(_canonical({k: spec[k] for k in ("scenario", "airframe", "mode", "metrics",
                                                                           "firmware_params")}).encode())
                 run_id = f"{index:05d}-{digest.hexdigest()[:8]}"

@@ -72,6 +72,8 @@ import math
 import os
 import tomllib
 
+from fcuemu.iolib.argtypes import InputError
+
 from ..scenario import format as scenario_format
 from .axes import flatten, grid_points, parse_axis
 from .documents import airframe_doc, embed_airframe, locate
@@ -91,17 +93,37 @@ SCENARIO_KEYS = {"name", "description", "airframe", "controller", "preset", "dur
                  "wind_ned_m_s", "gust_std_m_s", "params", "events", "assert", "tolerances"}
 
 
-class CampaignError(ValueError):
+class CampaignError(InputError):
     pass
+
+
+def _schema():
+    from fcuemu.iolib import schema as s
+
+    from ..scenario.schema import ASSERTION
+
+    metric = s.Table({"name": s.Str(nonempty=True), "signal": s.Str(nonempty=True), "kind": s.Str(tuple(METRIC_KINDS)),
+                      "ref": s.Any(), "after_s": s.Num(0), "before_s": s.Num(0), "step_t": s.Num(0),
+                      "settle_band_pct": s.Num(0, lo_open=True)}, required=("signal", "kind"))
+    return s.Table({
+        "name": s.Str(), "description": s.Str(), "scenario": s.Str(nonempty=True),
+        "runs": s.Num(1, integer=True), "samples": s.Num(1, integer=True), "seed": s.Num(0, integer=True),
+        "mode": s.Str(("pil", "mil")), "timeout_s": s.Num(0, lo_open=True), "retries": s.Num(0, 100, integer=True),
+        "steps": s.Str(("all", "failed", "none")), "worst": s.Num(0, integer=True), "worst_by": s.Str(),
+        "firmware_airframe": s.Str(("nominal", "same")), "overrides": s.Table({}, extra=s.Any()),
+        "vary": s.Table({}, extra=s.Any()), "assert": s.List(ASSERTION), "metric": s.List(metric),
+    }, required=("scenario",))
 
 
 def load(path: str) -> Campaign:
     try:
         with open(path, "rb") as f:
             raw = tomllib.load(f)
+    except IsADirectoryError:
+        raise CampaignError(f"campaign {path}: a directory, not a TOML file") from None
     except OSError as e:
         raise CampaignError(f"cannot read campaign {path}: {e.strerror or e}") from None
-    except tomllib.TOMLDecodeError as e:
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
         raise CampaignError(f"campaign {path}: not valid TOML: {e}") from None
     return parse(raw, path)
 
@@ -110,18 +132,35 @@ def parse(raw: dict, path: str = "<campaign>") -> Campaign:
     def fail(msg):
         raise CampaignError(f"{path}: {msg}")
 
+    from fcuemu.iolib.schema import SchemaError, check
+
+    from ..scenario.schema import check_signal
+
     unknown = set(raw) - CAMPAIGN_KEYS
     if unknown:
-        fail(f"unknown keys {sorted(unknown)} (known: {sorted(CAMPAIGN_KEYS)})")
-    if "scenario" not in raw:
-        fail("needs `scenario` (a built-in scenario name or a scenario file)")
+        from fcuemu.iolib.argtypes import suggest
+
+        first = sorted(unknown)[0]
+        fail(f"unknown keys {sorted(unknown)}{suggest(first, CAMPAIGN_KEYS)} (known: {', '.join(sorted(CAMPAIGN_KEYS))})")
+    try:
+        raw = check(raw, _schema(), path)
+        for i, m in enumerate(raw.get("metric", [])):
+            check_signal(m["signal"], f"{path}: metric[{i}].signal")
+        for i, a in enumerate(raw.get("assert", [])):
+            check_signal(a["signal"], f"{path}: assert[{i}].signal")
+    except SchemaError as e:
+        raise CampaignError(str(e)) from None
     here = os.path.dirname(os.path.abspath(path)) if not path.startswith("<") else os.getcwd()
     scenario_path = _resolve_scenario(str(raw["scenario"]), here, fail)
     try:
         with open(scenario_path, "rb") as f:
             base = tomllib.load(f)
-    except (OSError, tomllib.TOMLDecodeError) as e:
+    except (OSError, tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
         fail(f"cannot read scenario {scenario_path}: {e}")
+    try:
+        scenario_format.parse(base, scenario_path)  # the base scenario itself, before any change
+    except scenario_format.ScenarioError as e:
+        raise CampaignError(f"{path}: scenario: {e}") from None
     base = embed_airframe(base, os.path.dirname(scenario_path), fail)
 
     mode = str(raw.get("mode", "pil"))
@@ -196,7 +235,10 @@ def _resolve_scenario(ref: str, here: str, fail) -> str:
     for cand in (os.path.join(here, ref), ref, os.path.join(scenario_format.BUILTIN_DIR, ref + ".toml")):
         if os.path.isfile(cand):
             return os.path.abspath(cand)
-    fail(f"no scenario {ref!r} (a file next to the campaign, a path, or a built-in: "
+    from fcuemu.iolib.argtypes import suggest
+
+    fail(f"scenario: no scenario {ref!r}{suggest(ref, scenario_format.list_builtin())} (a file next to the "
+         f"campaign, a path, or a built-in: "
          f"{', '.join(scenario_format.list_builtin())})")
 
 
@@ -228,8 +270,18 @@ def _check_path(p: str, base: dict, fail) -> None:
             fail(f"{p}: the airframe has no {rest!r}")
         return
     if head not in SCENARIO_KEYS or head in ("name", "description", "assert", "tolerances"):
-        fail(f"{p}: not a path campaigns vary (scenario keys {sorted(SCENARIO_KEYS - {'name', 'description'})}, "
-             f"params.NAME, events.N.FIELD, {sorted(SPECIAL_PATHS)}, airframe.SECTION.KEY)")
+        from fcuemu.iolib.argtypes import suggest
+
+        heads = sorted(SCENARIO_KEYS - {"name", "description", "assert", "tolerances"}) + sorted(SPECIAL_PATHS)
+        fail(f"{p}: not a path campaigns vary{suggest(p, heads) or suggest(head, heads)} (scenario keys "
+             f"{sorted(SCENARIO_KEYS - {'name', 'description'})}, params.NAME, events.N.FIELD, "
+             f"{sorted(SPECIAL_PATHS)}, airframe.SECTION.KEY)")
+    if head == "params" and rest:
+        from fcuemu.fcu.params.registry import all_definitions
+        from fcuemu.iolib.argtypes import suggest
+
+        if rest not in all_definitions():
+            fail(f"{p}: unknown parameter {rest!r}{suggest(rest, all_definitions())}")
     if head == "params":
         if not rest:
             fail(f"{p}: name the parameter, params.NAME")

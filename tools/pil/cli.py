@@ -14,6 +14,7 @@ import os
 import sys
 import time
 
+from fcuemu.iolib import argtypes as at
 from fcuemu.iolib.args import parse_assignments
 
 from ..scenario import ScenarioError, list_builtin, load
@@ -24,12 +25,16 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--scenario", help="built-in scenario name or a TOML file")
     g.add_argument("--all", action="store_true", help="every built-in scenario")
     p.add_argument("--link", choices=("udp", "serial"), default="udp", help="fcu <-> sim link of the PIL run")
-    p.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
-    p.add_argument("--airframe", default=None, help="override the scenario's airframe")
+    from ..airframes import airframe_arg
+
+    p.add_argument("--seed", type=at.int_range(0, 2**63 - 1), default=None, help="override the scenario's seed")
+    p.add_argument("--airframe", default=None, type=airframe_arg, help="override the scenario's airframe")
     p.add_argument("--report", default=None, metavar="DIR", help="write report.json, report.md and plots here")
     p.add_argument("--junit", default=None, metavar="FILE", help="write JUnit XML")
-    p.add_argument("--speeds", default="0", help="PIL speed factors, comma-separated (results must be identical)")
-    p.add_argument("--jobs", type=int, default=os.cpu_count() or 2, help="parallel scenarios with --all")
+    p.add_argument("--speeds", default="0", type=at.numbers_list(0, what="speed factors"),
+                   help="PIL speed factors, comma-separated (results must be identical)")
+    p.add_argument("--jobs", type=at.int_range(1, 1024), default=os.cpu_count() or 2,
+                   help="parallel scenarios with --all")
     p.add_argument("--pil-set", action="append", default=[], metavar="NAME=VALUE",
                    help="set a parameter in the PIL firmware only (to see the comparison fail)")
     p.add_argument("--mil-unquantized", action="store_true",
@@ -37,10 +42,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _parse_sets(items) -> dict:
+    from fcuemu.iolib.schema import SchemaError
+
+    from ..scenario.schema import check_params
+
     try:
-        return parse_assignments(items, "--pil-set")
-    except ValueError as e:
-        raise SystemExit(f"fcuemu pil: {e}") from None
+        return check_params(parse_assignments(items, "--pil-set"), "--pil-set")
+    except (ValueError, SchemaError) as e:
+        raise at.InputError(str(e).replace("--pil-set.", "--pil-set ", 1)) from None
 
 
 def run_scenario(name: str, *, link="udp", seed=None, airframe=None, speeds=(0.0,), report_dir=None,
@@ -100,6 +109,20 @@ def _summary_line(r: dict) -> str:
             f"speeds {'identical' if r['speed_invariance']['identical'] else 'DIFFER'}{why}")
 
 
+def _die_with(parent_pid: int) -> None:
+    """In a pool worker: end with the `pil --all` that started it, however that ends (kill -9 too); the
+    worker's vehicles (sim, fcu) end with the worker in turn (tools/child.py)."""
+    import ctypes
+    import signal
+
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+    if os.getppid() != parent_pid:
+        os._exit(1)
+
+
 def _worker(args) -> dict:
     name, kw = args
     try:
@@ -113,17 +136,19 @@ def _worker(args) -> dict:
 
 
 def run(args) -> int:
-    try:
-        speeds = tuple(float(s) for s in args.speeds.split(","))
-    except ValueError:
-        print(f"fcuemu pil: --speeds expects numbers, got {args.speeds!r}", file=sys.stderr)
-        return 2
+    from ..preflight import writable_dir
+
+    speeds = args.speeds
+    if args.report:
+        writable_dir("--report", args.report)
+    if args.junit:
+        writable_dir("--junit", os.path.dirname(os.path.abspath(args.junit)))
     kw = dict(link=args.link, seed=args.seed, airframe=args.airframe, speeds=speeds,
               pil_params=_parse_sets(args.pil_set), mil_quantize=not args.mil_unquantized)
     names = list_builtin() if args.all else [args.scenario]
     try:
         for n in names:
-            load(n)  # fail early, with one clear line, on a bad scenario file
+            load(n, seed=args.seed, airframe=args.airframe)  # fail early, with one clear line, on a bad scenario
     except ScenarioError as e:
         print(f"fcuemu pil: {e}", file=sys.stderr)
         return 2
@@ -137,7 +162,7 @@ def run(args) -> int:
         from concurrent.futures import ProcessPoolExecutor, as_completed
 
         jobs = max(1, min(args.jobs, len(names)))
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
+        with ProcessPoolExecutor(max_workers=jobs, initializer=_die_with, initargs=(os.getpid(),)) as pool:
             futures = [pool.submit(_worker, (n, {**kw, "report_dir": os.path.join(args.report, n)
                                                  if args.report else None})) for n in names]
             for i, fut in enumerate(as_completed(futures), 1):

@@ -46,6 +46,8 @@ import os
 import tomllib
 from dataclasses import dataclass, field
 
+from fcuemu.iolib.argtypes import InputError
+
 BUILTIN_DIR = os.path.join(os.path.dirname(__file__), "builtin")
 PERIOD_US = 4000
 CONTROLLERS = {"pid": 0, "euler-pid": 1, "backstepping": 2}
@@ -56,7 +58,7 @@ ASSERT_KEYS = {"signal", "ref", "after_s", "before_s", "max_abs_error", "rmse_ma
 CHECK_KEYS = ASSERT_KEYS - {"signal", "ref", "after_s", "before_s", "step_t", "settle_band_pct", "name"}
 
 
-class ScenarioError(ValueError):
+class ScenarioError(InputError):
     pass
 
 
@@ -125,30 +127,56 @@ def list_builtin() -> list[str]:
 
 
 def load(name_or_path: str, **overrides) -> Scenario:
-    """A built-in scenario by name, or a TOML file; keyword overrides (seed=..., airframe=...) win."""
+    """A built-in scenario by name, or a TOML file; keyword overrides (seed=..., airframe=...) win.
+
+    Everything is checked here, before anything flies: every key and field (schema.py), the
+    parameters against the firmware's definitions, the airframe (a stock name or a file)."""
     path = name_or_path
     if not os.path.exists(path):
         path = os.path.join(BUILTIN_DIR, f"{name_or_path}.toml")
         if not os.path.exists(path):
-            raise ScenarioError(f"no scenario {name_or_path!r} (built-in: {', '.join(list_builtin())})")
+            from fcuemu.iolib.argtypes import suggest
+
+            raise ScenarioError(f"no scenario {name_or_path!r}{suggest(name_or_path, list_builtin())} "
+                                f"(built-in: {', '.join(list_builtin())}; or a TOML file)")
+    if os.path.isdir(path):
+        raise ScenarioError(f"scenario {path}: a directory, not a TOML file")
     try:
         with open(path, "rb") as f:
             raw = tomllib.load(f)
-    except (OSError, tomllib.TOMLDecodeError) as e:
-        raise ScenarioError(f"cannot read scenario {path}: {e}") from None
+    except OSError as e:
+        raise ScenarioError(f"cannot read scenario {path}: {e.strerror or e}") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
+        raise ScenarioError(f"scenario {path}: not valid TOML: {e}") from None
     raw.update({k: v for k, v in overrides.items() if v is not None})
-    return parse(raw, path)
+    sc = parse(raw, path)
+    _check_airframe(sc.airframe, path)
+    return sc
+
+
+def _check_airframe(airframe: str, path: str) -> None:
+    from fcuemu.iolib.argtypes import suggest
+    from fcuemu.sim.airframe import list_airframes
+
+    stock = list_airframes()
+    if airframe in stock or os.path.isfile(airframe):
+        return
+    raise ScenarioError(f"{path}: airframe: {airframe!r} is neither a stock airframe{suggest(airframe, stock)} "
+                        f"({', '.join(stock)}) nor a file")
 
 
 def parse(raw: dict, path: str = "<scenario>") -> Scenario:
     def fail(msg):
         raise ScenarioError(f"{path}: {msg}")
 
-    known = {"name", "description", "airframe", "controller", "preset", "duration_s", "seed", "home", "noise",
-             "wind_ned_m_s", "gust_std_m_s", "params", "events", "assert", "tolerances"}
-    unknown = set(raw) - known
-    if unknown:
-        fail(f"unknown keys {sorted(unknown)}")
+    from fcuemu.iolib.schema import SchemaError
+
+    from .schema import check
+
+    try:
+        raw = check(raw, path)  # every key, type and range; parameters against the firmware's definitions
+    except SchemaError as e:
+        raise ScenarioError(str(e)) from None
     name = raw.get("name") or os.path.splitext(os.path.basename(path))[0]
     controller = raw.get("controller", "pid")
     if controller not in CONTROLLERS:
@@ -161,30 +189,21 @@ def parse(raw: dict, path: str = "<scenario>") -> Scenario:
                   gust_std_m_s=float(raw.get("gust_std_m_s", 0.0)), params=dict(raw.get("params", {})),
                   tolerances=dict(raw.get("tolerances", {})), description=str(raw.get("description", "")),
                   path=path)
-    if len(sc.home) != 3 or len(sc.wind_ned_m_s) != 3:
-        fail("home and wind_ned_m_s need three numbers")
-    if sc.duration_s <= 0:
-        fail("duration_s must be positive")
+    if sc.preset:
+        sc.all_params()  # a preset the controller has not: say so now
     for i, ev in enumerate(raw.get("events", [])):
-        if not isinstance(ev, dict) or "t" not in ev or "action" not in ev:
-            fail(f"event {i}: needs t and action")
         action = ev["action"]
-        if action not in ACTIONS:
-            fail(f"event {i}: unknown action {action!r} (one of {sorted(ACTIONS)})")
         t_us = _to_period(float(ev["t"]))
         if not 0 <= t_us <= sc.duration_us:
-            fail(f"event {i}: t = {ev['t']} outside the scenario's 0..{sc.duration_s} s")
+            fail(f"events[{i}].t: {ev['t']} is outside the scenario's 0..{sc.duration_s:g} s")
         sc.events.append(Event(t_us, action, {k: v for k, v in ev.items() if k not in ("t", "action")}))
     sc.events.sort(key=lambda e: e.t_us)  # stable: same-time events keep file order
     for i, a in enumerate(raw.get("assert", [])):
-        bad = set(a) - ASSERT_KEYS
-        if bad or "signal" not in a:
-            fail(f"assertion {i}: needs a signal; unknown keys {sorted(bad)}")
         checks = {k: float(a[k]) for k in CHECK_KEYS if k in a}
         if not checks:
-            fail(f"assertion {i}: nothing to check (one of {sorted(CHECK_KEYS)})")
+            fail(f"assert[{i}]: nothing to check (add one of {', '.join(sorted(CHECK_KEYS))})")
         if ("overshoot_pct_max" in checks or "settle_s_max" in checks) and "step_t" not in a:
-            fail(f"assertion {i}: step checks need step_t")
+            fail(f"assert[{i}].step_t: missing (overshoot_pct_max and settle_s_max need it)")
         sc.assertions.append(Assertion(a["signal"], checks, a.get("ref"), float(a.get("after_s", 0.0)),
                                        float(a.get("before_s", math.inf)),
                                        float(a["step_t"]) if "step_t" in a else None,
