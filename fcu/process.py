@@ -304,7 +304,7 @@ class FcuProcess:
         self._hil_heartbeat()
         self.vehicle.send_heartbeats()  # clients see the vehicle at once, before the sim connects
         emit({"event": "ready", "process": "fcu", "sysid": self.sysid, "pid": os.getpid(),
-              "hil": self.hil.transport.description,
+              "hil": self.hil.transport.description, "hil_port": self.hil.port,
               "links": {ep.name: {"url": ep.transport.description, "port": ep.port} for ep in self.links}})
         wall0 = time.monotonic()
         rc = 0
@@ -320,7 +320,11 @@ class FcuProcess:
             self.close()
             summary = {"event": "summary", "process": "fcu", "rc": rc, "sim_time_s": self.t_us / 1e6,
                        "wall_time_s": round(wall, 3), "rtf": round(self.t_us / 1e6 / wall, 2) if wall > 0 else 0.0,
-                       "tasks": self.sched.report(), **self.stats}
+                       "tasks": self.sched.report(), **self.stats,
+                       "links": {ep.name: {"rx_bytes": ep.stats.rx_bytes, "rx_msgs": ep.stats.rx_msgs,
+                                           "rx_bad": ep.stats.rx_bad, "rx_bad_bytes": ep.stats.rx_bad_bytes,
+                                           "rx_rejected": ep.stats.rx_rejected}
+                                 for ep in [self.hil] + self.links}}
             if getattr(self, "spin", None) is not None:
                 summary["spin_backoffs"] = self.spin.backoffs
             if getattr(self, "jitter", None) is not None:

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
 
 from fcuemu.iolib import argtypes as at
@@ -224,6 +225,8 @@ def build_parser() -> Parser:
 
 
 def main(argv=None) -> int:
+    if hasattr(signal, "SIGXFSZ"):  # a file-size limit makes a write fail (exit 5), not gcs die
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
     parser = build_parser()
     try:
         a = parser.parse_args(argv)

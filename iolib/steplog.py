@@ -26,6 +26,7 @@ class StepLog:
         self._f = open(path, "wb")
         header = {"format": FORMAT, "columns": self.columns, "meta": meta or {}}
         self._f.write((json.dumps(header, sort_keys=True) + "\n").encode())
+        self._f.flush()  # on disk at once: a log killed before its first rows still says what it is
         self._rows: list[bytes] = []
         self._flush_rows = flush_rows
 

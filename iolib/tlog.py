@@ -34,30 +34,35 @@ class TlogWriter:
 
     def write(self, frame: bytes, t_us: int | None = None) -> None:
         stamp = _STAMP(self._clock_us() if t_us is None else t_us)
+        failed = None
         with self._lock:
             if self._f is not None:
                 try:
                     self._f.write(stamp + bytes(frame))
                 except OSError as e:
-                    self._fail(e)
+                    failed = self._fail(e)
+        if failed is not None and self._on_error is not None:
+            self._on_error(failed)  # outside the lock: telling someone may log a frame again
 
     __call__ = write
 
-    def _fail(self, e: OSError) -> None:
+    def _fail(self, e: OSError) -> str:
         self.error = f"{self.path}: write failed ({e.strerror or e}); logging stopped"
         f, self._f = self._f, None
         try:
             f.close()
         except OSError:
             pass
-        if self._on_error is not None:
-            self._on_error(self.error)
+        return self.error
 
     def close(self) -> None:
+        failed = None
         with self._lock:
             if self._f is not None:
                 try:
                     self._f.close()
                 except OSError as e:
-                    self._fail(e)
+                    failed = self._fail(e)
                 self._f = None
+        if failed is not None and self._on_error is not None:
+            self._on_error(failed)

@@ -407,9 +407,10 @@ class Serial:
     def fileno(self) -> int:
         return self._fd
 
-    def recv(self) -> bytes:
-        chunks = []
-        while True:
+    def recv(self, max_bytes: int | None = None) -> bytes:
+        """What the line has now (up to `max_bytes`: a reader that keeps up with a fast writer stops)."""
+        chunks, size = [], 0
+        while max_bytes is None or size < max_bytes:
             try:
                 data = os.read(self._fd, 4096)
             except BlockingIOError:
@@ -421,6 +422,7 @@ class Serial:
             if not data:
                 break
             chunks.append(data)
+            size += len(data)
         return b"".join(chunks)
 
     def send(self, data: bytes) -> None:

@@ -30,6 +30,8 @@ def die_with_parent() -> None:
 
 def main() -> int:
     die_with_parent()
+    if hasattr(signal, "SIGXFSZ"):  # a file-size limit makes a write fail (handled), not the process die
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
     if len(sys.argv) < 2:
         print("usage: python -m fcuemu.tools.child sim|fcu|vserial ARGS...", file=sys.stderr)
         return 2

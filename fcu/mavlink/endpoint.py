@@ -29,6 +29,10 @@ from fcuemu.iolib.transport import open_transport
 
 
 BATCH_BYTES = 1400  # frames per datagram up to this size: fits an Ethernet MTU
+# At most this much of a datagram link is read and parsed per poll: a flooded link waits its turn
+# (the rest stays in the socket, the poller wakes again at once), so the HIL link and the other
+# links are served in between, and a lockstep vehicle keeps stepping under any flood.
+POLL_BYTES = 4096
 
 
 @dataclass(slots=True)
@@ -95,12 +99,43 @@ class Endpoint:
         return self.transport.fileno()
 
     def poll(self) -> list:
-        """Every complete, valid message available now."""
-        data = self.transport.recv()
+        """The complete, valid messages available now: on a datagram link, of up to POLL_BYTES of them."""
+        t = self.transport
+        if self.datagram and hasattr(t, "recv_nowait"):
+            chunks, size = [], 0
+            while size < POLL_BYTES:
+                d = t.recv_nowait()
+                if d is None:
+                    break
+                chunks.append(d)
+                size += len(d)
+            data = b"".join(chunks)
+        elif getattr(t, "kind", None) == "serial":
+            data = t.recv(POLL_BYTES)
+        else:
+            data = t.recv()
         if not data:
             return []
         self.stats.rx_bytes += len(data)
         return self.parse(data)
+
+    def _skip_to_start(self) -> None:
+        """Move pymavlink's read position to the next start byte (0xFD / 0xFE), counting what it passes
+        as garbage. pymavlink would skip those bytes too ("Bad prefix"), one at a time in Python at
+        several microseconds a byte; bytes.find does it at memory speed, so a link flooded with noise
+        costs the firmware little. Where a frame begins stays pymavlink's to judge."""
+        mav = self.mav
+        buf, i = mav.buf, mav.buf_index
+        if i >= len(buf) or buf[i] in (0xFD, 0xFE):
+            return
+        a, b = buf.find(b"\xfd", i), buf.find(b"\xfe", i)
+        k = min(a, b) if a >= 0 and b >= 0 else max(a, b)
+        if k < 0:
+            k = len(buf)
+        self._bad_run += k - i
+        mav.buf_index = k
+        if k == len(buf):
+            mav.buf, mav.buf_index = bytearray(), 0
 
     def _rescan(self, skipped: bytes) -> None:
         """Give pymavlink back the bytes it skipped after a false start byte, ahead of the rest."""
@@ -113,7 +148,9 @@ class Endpoint:
         """Bytes -> valid messages, by pymavlink's parser, rescanning after anything invalid."""
         mav = self.mav
         good = []
-        m = mav.parse_char(data)
+        mav.buf.extend(data)
+        self._skip_to_start()
+        m = mav.parse_char(b"")
         while True:
             while m is not None:
                 if m.get_type() == "BAD_DATA":
@@ -137,6 +174,7 @@ class Endpoint:
                     good.append(m)
                     if self.tlog is not None:
                         self.tlog(m.get_msgbuf())
+                self._skip_to_start()
                 m = mav.parse_char(b"")
             if mav.buf_len() == 0:
                 break
@@ -151,7 +189,9 @@ class Endpoint:
             self._bad_run += 1
             if len(rest) < 2:
                 break
-            m = mav.parse_char(rest[1:])
+            mav.buf.extend(rest[1:])
+            self._skip_to_start()
+            m = mav.parse_char(b"")
         self.stats.rx_msgs += len(good)
         return good
 

@@ -1,0 +1,1 @@
+"""`fcuemu soak`: fault and fuzz figures against running vehicles (RELIABILITY.md)."""
