@@ -69,8 +69,17 @@ def _raise_stop(*_):
 
 
 def emit(event: dict) -> None:
-    sys.stdout.write("@fcuemu " + json.dumps(event) + "\n")
-    sys.stdout.flush()
+    """A status line for the launcher; one that went away first (a closed pipe) is no error of ours."""
+    try:
+        sys.stdout.write("@fcuemu " + json.dumps(event) + "\n")
+        sys.stdout.flush()
+    except (BrokenPipeError, ValueError):
+        try:  # no later write, nor the flush at exit, may fail again
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+            os.close(devnull)
+        except (OSError, ValueError):
+            pass
 
 
 class JitterStats:
@@ -114,7 +123,7 @@ class FcuProcess:
         if self.log_dir:
             os.makedirs(self.log_dir, exist_ok=True)
             # Vehicle time (plus the fixed --utc-start): a lockstep run's log does not depend on the wall clock.
-            self.tlog = TlogWriter(os.path.join(self.log_dir, "fcu.tlog"), self._utc_us)
+            self.tlog = TlogWriter(os.path.join(self.log_dir, "fcu.tlog"), self._utc_us, on_error=self._log_failed)
         self.fw = Firmware(self.params, use_truth=args.truth)
         # Links.
         hil_url = args.hil or f"udpout:127.0.0.1:{HIL_BASE_PORT + args.instance}"
@@ -140,7 +149,7 @@ class FcuProcess:
             from fcuemu.iolib.steplog import StepLog
 
             self.steplog = StepLog(os.path.join(self.log_dir, "fcu_steps.bin"), self.fw.LOG_COLUMNS,
-                                   {"sysid": self.sysid, "airframe": args.airframe_name})
+                                   {"sysid": self.sysid, "airframe": args.airframe_name}, on_error=self._log_failed)
         # The schedule: the task table's core tasks (the firmware) and shell tasks (this process).
         self.sched = Scheduler(CONTROL_HZ)
         functions = {**self.fw.tasks(), **self.vehicle.tasks(), "hil_out": self._task_hil_out}
@@ -163,13 +172,13 @@ class FcuProcess:
     # -- set-up -------------------------------------------------------------
     @staticmethod
     def _load_params(args) -> ParamRegistry:
+        from .params.registry import read_param_file
+
         params = ParamRegistry()
-        if args.defaults:
-            with open(args.defaults, encoding="utf-8") as f:
-                params.set_defaults(json.load(f))
+        if args.defaults:  # every entry checked first: a bad file is refused whole, naming the entry
+            params.set_defaults(read_param_file(args.defaults, params.defs, "defaults file"))
         if args.params:
-            for w in params.bind_file(args.params):
-                print(f"fcu: parameter file {args.params}: {w} (ignored)", file=sys.stderr)
+            params.bind_file(args.params)  # strict too (ParamError names the file and the entry)
         try:
             assignments = parse_assignments(args.set, "--set")
         except ValueError as e:
@@ -180,6 +189,13 @@ class FcuProcess:
 
     def _utc_us(self) -> int:
         return self.utc_start_us + self.t_us
+
+    def _log_failed(self, text: str) -> None:
+        """A log that cannot be written (a full disk) stops; the vehicle flies on and says so."""
+        print(f"fcu: log {text}", file=sys.stderr, flush=True)
+        vehicle = getattr(self, "vehicle", None)
+        if vehicle is not None:
+            vehicle.statustext(2, f"log {os.path.basename(text.split(':', 1)[0])} stopped: disk write failed")
 
     # -- HIL ----------------------------------------------------------------
     def _on_sample(self, sample) -> None:
@@ -306,7 +322,7 @@ class FcuProcess:
         self._hil_heartbeat()
         self.vehicle.send_heartbeats()  # clients see the vehicle at once, before the sim connects
         emit({"event": "ready", "process": "fcu", "sysid": self.sysid, "pid": os.getpid(),
-              "hil": self.hil.transport.description,
+              "hil": self.hil.transport.description, "hil_port": self.hil.port,
               "links": {ep.name: {"url": ep.transport.description, "port": ep.port} for ep in self.links}})
         wall0 = time.monotonic()
         rc = 0
@@ -322,7 +338,11 @@ class FcuProcess:
             self.close()
             summary = {"event": "summary", "process": "fcu", "rc": rc, "sim_time_s": self.t_us / 1e6,
                        "wall_time_s": round(wall, 3), "rtf": round(self.t_us / 1e6 / wall, 2) if wall > 0 else 0.0,
-                       "tasks": self.sched.report(), **self.stats}
+                       "tasks": self.sched.report(), **self.stats,
+                       "links": {ep.name: {"rx_bytes": ep.stats.rx_bytes, "rx_msgs": ep.stats.rx_msgs,
+                                           "rx_bad": ep.stats.rx_bad, "rx_bad_bytes": ep.stats.rx_bad_bytes,
+                                           "rx_rejected": ep.stats.rx_rejected}
+                                 for ep in [self.hil] + self.links}}
             if getattr(self, "spin", None) is not None:
                 summary["spin_backoffs"] = self.spin.backoffs
             if getattr(self, "jitter", None) is not None:

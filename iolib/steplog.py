@@ -1,8 +1,10 @@
 """Per-step binary logs (sim_states.bin, fcu_steps.bin): a JSON header line, then float64 records.
 
 Writing a row costs one struct.pack into a buffer; the buffer is flushed every few hundred
-rows, so a kill loses at most the unflushed tail and never tears the header. `read()` loads
-a file into named numpy columns, dropping a torn last record.
+rows, so a kill loses at most the unflushed tail and never tears the header. A write that fails
+(a full disk) stops the log there: `error` says why, `on_error(text)` is told once, the file
+keeps every whole record before it (never a gap, never a record after a torn one), and the
+program goes on. `read()` loads a file into named numpy columns, dropping a torn last record.
 """
 
 from __future__ import annotations
@@ -14,25 +16,45 @@ FORMAT = "fcuemu-steplog-1"
 
 
 class StepLog:
-    def __init__(self, path: str, columns: list[str], meta: dict | None = None, flush_rows: int = 500):
+    def __init__(self, path: str, columns: list[str], meta: dict | None = None, flush_rows: int = 500,
+                 on_error=None):
+        self.path = path
+        self.error: str | None = None
+        self._on_error = on_error
         self.columns = list(columns)
         self._pack = struct.Struct("<%dd" % len(self.columns)).pack
         self._f = open(path, "w+b")
         header = {"format": FORMAT, "columns": self.columns, "meta": meta or {}}
         self._header_bytes = self._f.write((json.dumps(header, sort_keys=True) + "\n").encode())
+        self._f.flush()  # on disk at once: a log killed before its first rows still says what it is
         self._rows: list[bytes] = []
         self._flush_rows = flush_rows
 
     def write(self, row) -> None:
+        if self._f is None:
+            return
         self._rows.append(self._pack(*row))
         if len(self._rows) >= self._flush_rows:
             self.flush()
 
     def flush(self) -> None:
-        if self._rows:
-            self._f.write(b"".join(self._rows))
-            self._rows.clear()
-            self._f.flush()
+        if self._rows and self._f is not None:
+            try:
+                self._f.write(b"".join(self._rows))
+                self._f.flush()
+            except OSError as e:
+                self._fail(e)
+        self._rows.clear()
+
+    def _fail(self, e: OSError) -> None:
+        self.error = f"{self.path}: write failed ({e.strerror or e}); logging stopped"
+        try:
+            self._f.close()
+        except OSError:
+            pass
+        self._f = None
+        if self._on_error is not None:
+            self._on_error(self.error)
 
     def cut(self, after_us: int) -> None:
         """Drop every row whose first column (t_us) is later than `after_us`: after a restore the
@@ -55,7 +77,12 @@ class StepLog:
 
     def close(self) -> None:
         self.flush()
-        self._f.close()
+        if self._f is not None:
+            try:
+                self._f.close()
+            except OSError as e:
+                self._fail(e)
+            self._f = None
 
 
 class StepLogData(dict):
