@@ -101,17 +101,19 @@ def test_same_seed_and_failure_time_same_flight():
 
 
 @pytest.mark.parametrize("fields, message", [
-    ({"unit": "gsp", "type": "off"}, "unit 'gsp' unknown"),
-    ({"unit": "gps", "typ": "off"}, "unknown field 'typ'"),
-    ({"unit": "gps"}, "needs type"),
-    ({"unit": "gps", "type": "off", "instance": -1}, "instance -1"),
-    ({"name": "gps_lsot"}, "name 'gps_lsot' is not a fault"),
+    ({"unit": "gsp", "type": "off"}, "events[0].unit: unknown unit 'gsp' (did you mean 'gps'?)"),
+    ({"unit": "gps", "typ": "off"}, "events[0].typ: unknown key"),
+    ({"unit": "gps"}, "events[0].type: missing"),
+    ({"unit": "gps", "type": "off", "instance": -1}, "events[0].instance: must be an integer in [0, 255]"),
+    ({"name": "gps_lsot"}, "events[0].name: unknown name 'gps_lsot' (did you mean 'gps_lost'?)"),
+    ({"name": "gps_lost", "unit": "gps"}, "events[0].unit: not a field of this fault"),
+    ({"value": 0.5}, "events[0]: a fault needs name"),
 ])
 def test_scenario_fault_typos_name_the_field(fields, message):
     raw = {"name": "x", "duration_s": 5.0, "events": [{"t": 1.0, "action": "fault", **fields}]}
     with pytest.raises(scenario_format.ScenarioError) as e:
         scenario_format.parse(raw, "f.toml")
-    assert message in str(e.value) and "event 0 (fault)" in str(e.value) and "\n" not in str(e.value)
+    assert message in str(e.value) and str(e.value).startswith("f.toml: ") and "\n" not in str(e.value)
 
 
 def test_a_scenario_fault_enables_failure_injection():

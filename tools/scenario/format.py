@@ -139,25 +139,18 @@ def _to_period(t_s: float) -> int:
 
 
 def _check_fault(i: int, ev: dict, fail) -> None:
-    """A fault event names a failure (unit, type, instance) or a plant fault (name, value)."""
-    from fcuemu.iolib.wire import FAILURE_TYPES, FAILURE_UNITS, FAULTS
+    """A fault event names a failure (unit, type, instance) or a plant fault (name, value); the
+    schema has checked each field, this checks the form."""
+    from fcuemu.iolib.wire import FAILURE_TYPES
 
-    keys = set(ev) - {"t", "action"}
+    if "name" not in ev and "unit" not in ev:
+        fail(f"events[{i}]: a fault needs name (a plant fault) or unit and type (a failure)")
     form = {"unit", "type", "instance"} if "name" not in ev else {"name", "value"}
-    for k in sorted(keys - form):
-        fail(f"event {i} (fault): unknown field {k!r} (a fault has {', '.join(sorted(form))})")
-    if "name" in ev:
-        if ev["name"] not in FAULTS:
-            fail(f"event {i} (fault): name {ev['name']!r} is not a fault (one of {', '.join(FAULTS)})")
-        return
-    for k, table in (("unit", FAILURE_UNITS), ("type", FAILURE_TYPES)):
-        if k not in ev:
-            fail(f"event {i} (fault): needs {k} (one of {', '.join(table)})")
-        if ev[k] not in table:
-            fail(f"event {i} (fault): {k} {ev[k]!r} unknown (one of {', '.join(table)})")
-    inst = ev.get("instance", 0)
-    if not isinstance(inst, int) or isinstance(inst, bool) or inst < 0:
-        fail(f"event {i} (fault): instance {inst!r} must be a whole number >= 0 (0 = all)")
+    for k in sorted(set(ev) - {"t", "action"} - form):
+        fail(f"events[{i}].{k}: not a field of this fault (a fault has {', '.join(sorted(form))})")
+    if "name" not in ev:
+        if "type" not in ev:
+            fail(f"events[{i}].type: missing (one of {', '.join(FAILURE_TYPES)})")
 
 
 def list_builtin() -> list[str]:
