@@ -38,6 +38,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="set a parameter at start")
     p.add_argument("--airframe-name", default="custom", help="name reported to clients")
     p.add_argument("--log-dir", default=None, help="write fcu.tlog and fcu_steps.bin here")
+    p.add_argument("--state-dir", default=None, metavar="DIR",
+                   help="the vehicle's state folder (PX4's rootfs): parameters (unless --params), ULog flight logs, "
+                        "the FTP root; kept across restarts (fcu/storage.py)")
     p.add_argument("--realtime", action="store_true", help="monotonic-deadline loop (no lockstep)")
     p.add_argument("--peer-timeout", type=float, default=1.0, help="wall seconds of sim silence before failing safe")
     p.add_argument("--rt-priority", type=int, default=50,

@@ -30,6 +30,7 @@ from .estimator import Estimator, EstimatorConfig
 from .estimator.geo import LocalFrame
 from .mission.store import MissionStore
 from .modes.context import CruiseSpeed, ModeContext
+from .sensors.correction import SensorCorrection
 from .tasks import CONTROL_HZ, SLOW_HZ
 from .topics import (BARO_BITS, IDLE_OUTPUTS, MAG_BITS, NAN, ActuatorOutputs, AttitudeSetpoint, Bus, ControlMode,
                      OffboardSetpoint, RatesSetpoint, SensorTimes, StatusEvent, TakeoffStatus, TorqueThrustSetpoint,
@@ -62,6 +63,7 @@ class Firmware:
         self.cruise = CruiseSpeed(params)
         self.commander = Commander(ModeContext(self.bus, params, self.mission, self.frame, self.cruise, self.event))
         self.control = ControlChain(params)
+        self.correction = SensorCorrection(params)
         self._params_version = params.version
         self._slow_ticks = 0
         self._last_slow_us = None
@@ -125,6 +127,7 @@ class Firmware:
             return
         self._params_version = p.version
         self.estimator.set_config(EstimatorConfig.from_params(p))
+        self.correction = SensorCorrection(p)
         try:
             self.control.refresh()
         except AllocationError as e:  # keep flying on the previous geometry, say why
@@ -147,6 +150,7 @@ class Firmware:
         if b is not None:
             bus.battery = self.battery_est.update(replace(b, time_us=t_us))
             self._battery_pending = None
+        s = bus.sensor_combined = self.correction.apply(s)
         est = self.estimator.update_imu(s)
         if self.use_truth and bus.truth is not None:
             est = self._truth_estimate(est)

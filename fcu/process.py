@@ -40,6 +40,7 @@ from .mavlink.linkspec import LinkConfig
 from .mavlink.vehicle import VehicleInterface
 from .params import ParamError, ParamRegistry
 from .scheduler import Scheduler
+from .storage import StateDir
 from .tasks import CONTROL_HZ, add_tasks
 
 EXIT_PEER_LOST = 3
@@ -103,6 +104,13 @@ class FcuProcess:
     def __init__(self, args):
         self.args = args
         self.sysid = args.sysid if args.sysid is not None else 1 + args.instance
+        self.state = None
+        if getattr(args, "state_dir", None):
+            self.state = StateDir(args.state_dir).create()
+            if not args.params:
+                args.params = self.state.params_file
+            if not getattr(args, "signing_file", None):
+                args.signing_file = self.state.signing_file
         self.params = self._load_params(args)
         self.t_us = 0
         self.utc_start_us = int(args.utc_start * 1e6)
@@ -131,7 +139,8 @@ class FcuProcess:
         self.links = links
         self.vehicle = VehicleInterface(self.fw, links, sysid=self.sysid, airframe=args.airframe_name,
                                         forward_to_sim=self._forward_to_sim, clock_utc_us=self._utc_us,
-                                        onboard_links={"api"}, link_config=LinkConfig.from_args(args))
+                                        onboard_links={"api"}, link_config=LinkConfig.from_args(args),
+                                        state=self.state)
         self.steplog = None
         if self.log_dir:
             from fcuemu.iolib.steplog import StepLog

@@ -4,7 +4,7 @@ Anchor: ArduPilot's scheduler table and PX4's work queues. Tasks run in table or
 250 Hz tick; a slower task runs on every tick its period divides. `core` tasks are the
 firmware itself (fcu/core.py: the same code in the fcu process and in-process MIL runs);
 `shell` tasks belong to the fcu process only (fcu/process.py: the HIL answer, telemetry,
-link emulation, the step log). Topics are the slots of `fcu.topics.Bus`; "in" lists what a
+link emulation, the step log, calibration, the ULog, transfers). Topics are the slots of `fcu.topics.Bus`; "in" lists what a
 task reads from the bus and "out" what it publishes there (tests/fcu/test_tasks.py flies the
 firmware with a bus that records every access and holds each core task to its row).
 
@@ -36,8 +36,9 @@ class TaskSpec:
 
 
 TASKS: tuple[TaskSpec, ...] = (
-    TaskSpec("estimator", CONTROL_HZ, 60, ("sensor",), ("estimate", "gps", "battery"), CORE,
-             doc="attitude and position estimate from IMU, mag, baro and GPS; the battery's state",
+    TaskSpec("estimator", CONTROL_HZ, 60, ("sensor",), ("sensor_combined", "estimate", "gps", "battery"), CORE,
+             doc="calibration applied to the sample; attitude and position estimate from IMU, mag, baro and GPS; "
+                 "the battery's state",
              debug_inputs=("truth",)),
     TaskSpec("estimator_status", SLOW_HZ, 40, (), ("estimator_status",), CORE,
              doc="the estimator's health, for the checks and failsafes"),
@@ -66,7 +67,8 @@ TASKS: tuple[TaskSpec, ...] = (
              doc="HIL_ACTUATOR_CONTROLS to the simulator (lockstep: the sim steps while the rest runs)"),
     TaskSpec("telemetry", CONTROL_HZ, 300,
              ("estimate", "gps", "battery", "home", "vehicle_status", "trajectory_setpoint", "attitude_setpoint",
-              "rates_setpoint", "torque_setpoint", "actuator_outputs", "sensor", "estimator_status"), (), SHELL,
+              "rates_setpoint", "torque_setpoint", "actuator_outputs", "sensor", "sensor_combined", "estimator_status"), (),
+             SHELL,
              doc="streams at each link's rates, events as STATUSTEXT, mission and parameter protocol timers"),
     TaskSpec("link_emu", CONTROL_HZ, 150, (), (), SHELL, optional=True,
              doc="advances the emulated radio links to vehicle time"),
@@ -74,6 +76,14 @@ TASKS: tuple[TaskSpec, ...] = (
              ("estimate", "trajectory_setpoint", "attitude_setpoint", "rates_setpoint", "torque_setpoint",
               "actuator_outputs", "vehicle_status"), (), SHELL, optional=True,
              doc="one row of the per-step log (fcu_steps.bin)"),
+    TaskSpec("calibration", CONTROL_HZ, 60, ("sensor", "estimate", "vehicle_status"), (), SHELL,
+             doc="a sensor calibration in progress (MAV_CMD_PREFLIGHT_CALIBRATION): samples, fits, CAL_* parameters"),
+    TaskSpec("ulog", CONTROL_HZ, 80,
+             ("sensor_combined", "estimate", "actuator_outputs", "vehicle_status", "manual_control", "battery",
+              "attitude_setpoint", "rates_setpoint", "trajectory_setpoint", "gps", "home"), (), SHELL, optional=True,
+             doc="the ULog flight log in the state folder (fcu/logger/; with --state-dir)"),
+    TaskSpec("transfers", CONTROL_HZ, 300, (), (), SHELL,
+             doc="log download, FTP burst reads and shell output, paced per link and tick"),
 )
 
 BY_NAME = {t.name: t for t in TASKS}

@@ -276,12 +276,13 @@ IDLE_OUTPUTS = ActuatorOutputs(0, (0.0, 0.0, 0.0, 0.0), False)
 class Bus:
     """The latest instance of every topic (PX4's uORB, one instance each): tasks read and publish here."""
 
-    __slots__ = ("sensor", "sensor_times", "gps", "truth", "manual_control", "offboard_setpoint", "estimate",
+    __slots__ = ("sensor", "sensor_combined", "sensor_times", "gps", "truth", "manual_control", "offboard_setpoint", "estimate",
                  "estimator_status", "battery", "home", "vehicle_status", "control_mode",
                  "trajectory_setpoint", "attitude_setpoint", "takeoff_status", "torque_setpoint", "rates_setpoint", "actuator_outputs")
 
     def __init__(self):
         self.sensor: SensorSample | None = None
+        self.sensor_combined: SensorSample | None = None  # the sample with the calibration applied (PX4 sensor_combined)
         self.sensor_times = SensorTimes()
         self.gps: GpsSample | None = None
         self.truth = None  # HIL_STATE_QUATERNION (debug only: --truth, and logs)

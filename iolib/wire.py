@@ -30,6 +30,8 @@ SIM_RUN, SIM_PAUSE, SIM_STEP = 0, 1, 2  # param1 of SIM_CONTROL_CMD
 SIM_DISTURB_CMD = 31011  # MAV_CMD_USER_2; param1 kind
 DISTURB_WIND = 1         # param2..4 = wind N, E, D (m/s), param5 = gust standard deviation (m/s)
 DISTURB_FAULT = 2        # param2 = a FAULT_IDS key, param3 = the fault's value
+DISTURB_POSE = 3         # param2..4 = roll, pitch, yaw (deg): hold the vehicle still in that attitude (a person
+                         # turning it on the bench, e.g. for a calibration); param2 NaN = let go
 # Faults the sim applies, by the id COMMAND 31011 carries (param3: efficiency 0..1, or 1 = lost).
 FAULT_IDS = {1: "motor1_efficiency", 2: "motor2_efficiency", 3: "motor3_efficiency", 4: "motor4_efficiency",
              10: "gps_lost", 11: "mag_lost", 12: "baro_lost"}

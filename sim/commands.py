@@ -1,8 +1,9 @@
 """COMMAND_LONG the sim serves on its HIL link: disturbances and time control.
 
 Disturbances (scenarios): COMMAND_LONG `SIM_DISTURB_CMD` (iolib.wire, MAV_CMD_USER_2), param1 =
-1 wind (param2..4 = N, E, D m/s, param5 = gust std m/s) or 2 fault (param2 = FAULT_IDS key,
-param3 = value); acked at once.
+1 wind (param2..4 = N, E, D m/s, param5 = gust std m/s), 2 fault (param2 = FAULT_IDS key,
+param3 = value) or 3 pose (param2..4 = roll, pitch, yaw deg: the vehicle held still in that
+attitude from the next physics step; param2 NaN lets it go); acked at once.
 
 Time control (PX4 has none; CI users miss it most): COMMAND_LONG `SIM_CONTROL_CMD`
 (iolib.wire, MAV_CMD_USER_1) on this link, relayed by the fcu from its clients:
@@ -20,7 +21,7 @@ import math
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from fcuemu.iolib.wire import (DISTURB_FAULT, DISTURB_WIND, FAULT_IDS, SIM_CONTROL_CMD, SIM_DISTURB_CMD, SIM_PAUSE,
+from fcuemu.iolib.wire import (DISTURB_FAULT, DISTURB_POSE, DISTURB_WIND, FAULT_IDS, SIM_CONTROL_CMD, SIM_DISTURB_CMD, SIM_PAUSE,
                                SIM_RUN, SIM_STEP)
 
 
@@ -43,6 +44,15 @@ class SimCommands:
                 return mavlink.MAV_RESULT_DENIED
             value = m.param3 if name.endswith("efficiency") else bool(m.param3 >= 0.5)
             self.plant.set_fault(name, value)
+            return mavlink.MAV_RESULT_ACCEPTED
+        if kind == DISTURB_POSE:
+            if math.isnan(m.param2):
+                self.plant.hold_pose(None)
+                return mavlink.MAV_RESULT_ACCEPTED
+            angles = (m.param2, m.param3, 0.0 if math.isnan(m.param4) else m.param4)
+            if not all(math.isfinite(a) and abs(a) <= 720.0 for a in angles):
+                return mavlink.MAV_RESULT_DENIED
+            self.plant.hold_pose(tuple(math.radians(a) for a in angles))
             return mavlink.MAV_RESULT_ACCEPTED
         return mavlink.MAV_RESULT_DENIED
 

@@ -113,6 +113,8 @@ class Plant:
         self._contact()
         self._mag_value = (0.0, 0.0, 0.0)
         self._baro_value = (0.0, 0.0, 0.0)
+        self._held = None  # (qw, qx, qy, qz) while held still in a pose
+        self._hold_next = False  # a pose change waiting for the next physics step
 
     # -- configuration -----------------------------------------------------
     def _build_model(self) -> None:
@@ -160,6 +162,25 @@ class Plant:
                 return
             raise ValueError(f"fault {name}: motor 1..4 and efficiency in [0, 1] (got {value!r})")
         raise ValueError(f"unknown fault {name!r}; known: {', '.join(FAULTS)}")
+
+    def hold_pose(self, roll_pitch_yaw_rad) -> None:
+        """Hold the vehicle still in an attitude (roll, pitch, yaw rad) where it is, as a person holds it
+        on a bench (a calibration's sides); None lets it go. Applies from the next physics step, so
+        the sample the firmware is answering is never changed under it (deterministic at any speed)."""
+        if roll_pitch_yaw_rad is None:
+            self._hold_next = None
+        else:
+            r, p, y = (float(v) for v in roll_pitch_yaw_rad)
+            if not all(math.isfinite(v) for v in (r, p, y)):
+                raise ValueError("pose angles must be finite")
+            cr, sr, cp, sp = math.cos(r / 2), math.sin(r / 2), math.cos(p / 2), math.sin(p / 2)
+            cy, sy = math.cos(y / 2), math.sin(y / 2)
+            self._hold_next = (cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
+                               cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy)
+
+    @property
+    def held(self) -> bool:
+        return self._held is not None
 
     def set_external_torque(self, torque_frd_nm) -> None:
         """A constant external torque on the body (FRD, N m): a disturbance such as a centre-of-gravity
@@ -226,12 +247,17 @@ class Plant:
             self.time_us += rem
 
     def _physics_step(self, h: float) -> None:
+        if self._hold_next is not False:
+            self._held, self._hold_next = self._hold_next, False
         wind = self._wind.step(h)
         if self._dc:
             x = self._rk4(self._x, self._w_cmd, h, wind, self._i_arm)
         else:
             x = self._rk4(self._x, self._w_cmd, h, wind)
-        if self._ground and x[PZ] >= 0.0:
+        if self._held is not None:  # held: still, in the pose, where it was; the rotors spin on
+            x = list(self._x[:3]) + [0.0, 0.0, 0.0, *self._held, 0.0, 0.0, 0.0, *x[W1:]]
+            self._on_ground = False
+        elif self._ground and x[PZ] >= 0.0:
             x, self._on_ground = ground_contact(x)
         else:
             self._on_ground = False
@@ -257,7 +283,7 @@ class Plant:
 
     def _specific_force(self) -> tuple[float, float, float]:
         x = self._x
-        if self._on_ground:  # at rest on the ground: the contact force cancels gravity
+        if self._on_ground or self._held is not None:  # at rest (ground or hands): the support cancels gravity
             return world_to_body(x[QW], x[QX], x[QY], x[QZ], 0.0, 0.0, -self._g)
         return specific_force_frd(x, self.model, self._wind.current)
 

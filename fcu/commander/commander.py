@@ -42,6 +42,7 @@ class Commander:
         self.land_detector = LandDetector(self.params)
         self.failsafes = Failsafe(self)
         self.health = 0
+        self.calibrating = False  # a sensor calibration runs (set by the calibration service): arming refused
         self._announced_ready = False
         self._publish(0)
 

@@ -170,6 +170,10 @@ def cmd_link_control(v, c, t_us, ep, src):
     return v.links.link_control(c)
 
 
+def cmd_preflight_calibration(v, c, t_us, ep, src):
+    return v.services.calibration.command(c, t_us)
+
+
 # MAV_CMD -> handler(fw, command, t_us); the second table answers on the link: handler(v, command, t_us, ep, src).
 HANDLERS = {
     m.MAV_CMD_COMPONENT_ARM_DISARM: cmd_arm_disarm,
@@ -193,4 +197,5 @@ REPLY_HANDLERS = {
     m.MAV_CMD_SET_MESSAGE_INTERVAL: cmd_set_message_interval,
     m.MAV_CMD_GET_MESSAGE_INTERVAL: cmd_get_message_interval,
     LINK_CONTROL_CMD: cmd_link_control,
+    m.MAV_CMD_PREFLIGHT_CALIBRATION: cmd_preflight_calibration,
 }

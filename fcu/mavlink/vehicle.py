@@ -23,6 +23,7 @@ from .linkspec import LinkConfig
 from .mission import MissionServer
 from .offboard import OffboardHandler
 from .params import ParamServer
+from .services import Services
 from .telemetry import Telemetry
 
 WALL_HEARTBEAT_S = 1.0
@@ -31,7 +32,7 @@ RETRANSMIT_MEMORY_S = 3.0
 
 class VehicleInterface:
     def __init__(self, fw, endpoints, *, sysid: int, airframe: str = "", forward_to_sim=None,
-                 clock_utc_us=None, onboard_links=("api",), link_config: LinkConfig | None = None):
+                 clock_utc_us=None, onboard_links=("api",), link_config: LinkConfig | None = None, state=None):
         self.fw = fw
         self.sysid = sysid
         self.airframe = airframe
@@ -64,12 +65,16 @@ class VehicleInterface:
             self.handlers[name] = self._on_mission
         for name in OffboardHandler.MESSAGES:
             self.handlers[name] = self.offboard.handle
+        # Logs, log download, FTP, shell, calibration (services.py); `state`: the state folder (fcu/storage.py).
+        self.services = Services(self, state)
+        self.handlers.update(self.services.handlers())
 
     # -- the tasks of the table (fcu/tasks.py) that are ours ------------------------------------
     def tasks(self) -> dict:
         out = {"telemetry": self.task_telemetry}
         if self.links.emulated:
             out["link_emu"] = self.task_link_emu
+        out.update(self.services.tasks())
         return out
 
     def task_telemetry(self, t_us: int) -> None:
@@ -115,6 +120,7 @@ class VehicleInterface:
             del self._recent[key]
 
     def close(self) -> None:
+        self.services.close()
         self.links.close()
 
     # -- input -------------------------------------------------------------------

@@ -166,6 +166,24 @@ class ParamRegistry:
                 self.save(self._path)
         return stored
 
+    def set_many(self, values: dict) -> dict:
+        """Validate every value first, then store them all and save once (e.g. a calibration's results)."""
+        checked = {}
+        for name, value in values.items():
+            d = self.defs.get(name)
+            if d is None:
+                raise ParamError(f"unknown parameter {name!r}")
+            checked[name] = d.check(value)
+        path, self._path = self._path, None
+        try:
+            for name, value in checked.items():
+                self.set(name, value)
+        finally:
+            self._path = path
+        if path is not None:
+            self.save(path)
+        return checked
+
     def set_defaults(self, values: dict) -> None:
         """Airframe defaults: replace defaults (and current values still at the old default)."""
         for name, value in values.items():

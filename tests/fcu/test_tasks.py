@@ -1,9 +1,11 @@
 """The task table (fcu/tasks.py) is the truth: each task reads and writes exactly the topics its row names.
 
-A MIL flight (take off, offboard attitude and its failsafe, the pilot's sticks, return and
-land) runs with a bus that records, per task, every topic read and published, with the
-shell's telemetry (every stream) and step log beside the core tasks; every topic a task
-touches must be in its row, and every topic a row names must have been touched by the flight.
+A MIL flight (a gyro and a level calibration on the ground, take off, offboard attitude and
+its failsafe, the pilot's sticks, return and land) runs with a bus that records, per task,
+every topic read and published, with the shell's tasks (telemetry with every stream, the
+step log, calibration, the ULog in a state folder, transfers) beside the core tasks; every
+topic a task touches must be in its row, and every topic a row names must have been touched
+by the flight.
 """
 
 import math
@@ -14,6 +16,7 @@ from fcuemu.fcu.mavlink.endpoint import Endpoint
 from fcuemu.fcu.mavlink.streams import STREAMS
 from fcuemu.fcu.mavlink.vehicle import VehicleInterface
 from fcuemu.fcu.scheduler import Scheduler
+from fcuemu.fcu.storage import StateDir
 from fcuemu.fcu.tasks import BY_NAME, CORE, SHELL, TASKS, add_tasks, table
 from fcuemu.fcu.topics import Bus, ManualControl
 from fcuemu.tools.mil import MilVehicle
@@ -44,7 +47,13 @@ class RecordingBus(Bus):
         object.__setattr__(self, name, value)
 
 
-def _recorded_flight():
+def _calibrate(vehicle, t_us, **params):
+    p = [float(params.get(f"param{i}", 0)) for i in range(1, 8)]
+    cmd = mavlink.MAVLink_command_long_message(1, 1, mavlink.MAV_CMD_PREFLIGHT_CALIBRATION, 0, *p)
+    assert vehicle.services.calibration.command(cmd, t_us).ok
+
+
+def _recorded_flight(state_dir):
     v = MilVehicle("luukkonen", seed=3, log=False, params={"RTL_RETURN_ALT": 6.0})
     bus = RecordingBus()
     # The same firmware, on the recording bus, with each task marked while it runs.
@@ -63,16 +72,22 @@ def _recorded_flight():
         return run
 
     # The shell's telemetry (every stream on, to a sink) and step log, from the same bus.
-    vehicle = VehicleInterface(v.fw, [Endpoint("gcs", _Sink(), 1)], sysid=1)
+    vehicle = VehicleInterface(v.fw, [Endpoint("gcs", _Sink(), 1)], sysid=1, state=StateDir(state_dir).create())
     for ls in vehicle.links:
         ls.interval_us = ls.send_interval_us = {name: 20_000 for name in STREAMS}
         ls.next_us = dict.fromkeys(STREAMS, 0)
-    functions = {**v.fw.tasks(), "telemetry": vehicle.task_telemetry, "log": lambda t_us: v.fw.log_row()}
+    functions = {**v.fw.tasks(), **vehicle.tasks(), "log": lambda t_us: v.fw.log_row()}
     add_tasks(v.sched, {n: marked(n, f) for n, f in functions.items()}, complete=False)
     v.run_to(1_000_000)
+    _calibrate(vehicle, v.time_us, param1=1)  # gyro
+    v.run_to(3_500_000)
+    assert v.params["CAL_GYRO0_ID"] != 0 and not vehicle.services.calibration.running
+    _calibrate(vehicle, v.time_us, param5=2)  # level horizon
+    v.run_to(4_500_000)
+    assert not vehicle.services.calibration.running
     assert v.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1) == 0
     assert v.command(mavlink.MAV_CMD_NAV_TAKEOFF) == 0
-    v.run_to(9_000_000)
+    v.run_to(12_500_000)
     assert v.fw.commander.mode.name == "AUTO.LOITER"
     # Offboard attitude (the navigator hands the position controller nothing).
     for k in range(30):
@@ -96,6 +111,7 @@ def _recorded_flight():
     while v.fw.commander.armed and v.time_us < end:
         v.run_to(v.time_us + 1_000_000)
     assert not v.fw.commander.armed
+    vehicle.close()
     return bus
 
 
@@ -109,8 +125,13 @@ def _attitude(v):
 
 
 @pytest.fixture(scope="module")
-def recorded():
-    return _recorded_flight()
+def state_dir(tmp_path_factory):
+    return str(tmp_path_factory.mktemp("state"))
+
+
+@pytest.fixture(scope="module")
+def recorded(state_dir):
+    return _recorded_flight(state_dir)
 
 
 class _Sink:
@@ -127,7 +148,8 @@ class _Sink:
         return -1
 
 
-@pytest.mark.parametrize("name", [t.name for t in TASKS if t.owner == CORE] + ["telemetry", "log"])
+@pytest.mark.parametrize("name", [t.name for t in TASKS if t.owner == CORE]
+                         + ["telemetry", "log", "calibration", "ulog", "transfers"])
 def test_core_task_touches_exactly_its_declared_topics(recorded, name):
     spec = BY_NAME[name]
     reads = recorded._reads.get(name, set())
@@ -156,3 +178,24 @@ def test_missing_task_functions_are_an_error():
         add_tasks(sched, {t.name: (lambda t_us: None) for t in TASKS if t.name != "hil_out"})
     with pytest.raises(ValueError, match="not in the table"):
         add_tasks(Scheduler(250.0), {"nonsense": lambda t_us: None})
+
+
+def test_the_recorded_flight_left_one_ulog_that_pyulog_reads(recorded, state_dir):
+    """The ULog of the flight (armed to disarmed) in the state folder: PX4's topics, readable by pyulog."""
+    from pyulog import ULog
+
+    from fcuemu.fcu.logger.logger import log_files
+
+    files = log_files(StateDir(state_dir).log_dir)
+    assert len(files) == 1
+    log = ULog(files[0])
+    names = {d.name for d in log.data_list}
+    for topic in ("vehicle_attitude", "vehicle_local_position", "vehicle_global_position", "sensor_combined",
+                  "actuator_outputs", "vehicle_status", "battery_status", "vehicle_attitude_setpoint"):
+        assert topic in names, topic
+    pos = log.get_dataset("vehicle_local_position").data
+    assert min(pos["z"]) < -4.0  # it flew (NED: up is negative)
+    status = log.get_dataset("vehicle_status").data
+    assert status["arming_state"][0] == 2 and 17 in set(status["nav_state"])  # armed, AUTO.TAKEOFF
+    assert log.initial_parameters["CAL_GYRO0_ID"] != 0
+    assert any(m.message == "Takeoff detected" for m in log.logged_messages)

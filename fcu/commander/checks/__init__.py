@@ -4,9 +4,9 @@ The order here is the order failures are reported; PREARM_CHECK (SYS_STATUS) is 
 only while all pass.
 """
 
-from . import battery, estimator, gps, imu, mag, baro, mode, sim_link
+from . import battery, calibration, estimator, gps, imu, mag, baro, mode, sim_link
 
-CHECKS = (sim_link, imu, mag, baro, estimator, gps, battery, mode)
+CHECKS = (calibration, sim_link, imu, mag, baro, estimator, gps, battery, mode)
 
 
 def run_all(c, t_us: int) -> list[str]:

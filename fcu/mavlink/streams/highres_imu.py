@@ -1,4 +1,4 @@
-"""HIGHRES_IMU: the latest sensor sample as the firmware received it."""
+"""HIGHRES_IMU: the latest sensor sample with the calibration applied (PX4: sensor_combined), as the estimator uses it."""
 
 from ..dialect import mavlink as m
 
@@ -6,7 +6,7 @@ MSG = "HIGHRES_IMU"
 
 
 def build(v):
-    s = v.bus.sensor
+    s = v.bus.sensor_combined
     if s is None:
         return None
     ax, ay, az = s.accel_frd_m_s2
