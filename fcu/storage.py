@@ -40,7 +40,8 @@ class StateDir:
         shutil.rmtree(self.path, ignore_errors=True)
 
 
-def default_state_dir(instance: int) -> str:
-    """$XDG_STATE_HOME/fcuemu/instance-N (default ~/.local/state/fcuemu/instance-N)."""
+def default_state_dir(instance: int | str) -> str:
+    """$XDG_STATE_HOME/fcuemu/instance-N (default ~/.local/state/fcuemu/instance-N); `instance` may be a
+    "{instance}" placeholder for a launcher that learns the number later."""
     base = os.environ.get("XDG_STATE_HOME") or os.path.join(os.path.expanduser("~"), ".local", "state")
     return os.path.join(base, "fcuemu", f"instance-{instance}")

@@ -76,7 +76,7 @@ TASKS: tuple[TaskSpec, ...] = (
              ("estimate", "trajectory_setpoint", "attitude_setpoint", "rates_setpoint", "torque_setpoint",
               "actuator_outputs", "vehicle_status"), (), SHELL, optional=True,
              doc="one row of the per-step log (fcu_steps.bin)"),
-    TaskSpec("calibration", CONTROL_HZ, 60, ("sensor", "estimate", "vehicle_status"), (), SHELL,
+    TaskSpec("calibration", CONTROL_HZ, 60, ("sensor", "sensor_combined", "estimate", "vehicle_status"), (), SHELL,
              doc="a sensor calibration in progress (MAV_CMD_PREFLIGHT_CALIBRATION): samples, fits, CAL_* parameters"),
     TaskSpec("ulog", CONTROL_HZ, 80,
              ("sensor_combined", "estimate", "actuator_outputs", "vehicle_status", "manual_control", "battery",

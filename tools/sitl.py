@@ -34,7 +34,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--log-dir", default=None, help="write fcu.tlog, fcu_steps.bin, sim_states.bin here")
     p.add_argument("--duration", type=float, default=None, help="vehicle seconds, then stop with a summary")
     p.add_argument("--scenario", default=None, help="fly a built-in scenario (hover, step-z, ...) or a TOML file")
-    p.add_argument("--params", default=None, metavar="FILE", help="persistent parameter file")
+    p.add_argument("--params", default=None, metavar="FILE", help="persistent parameter file (default: the state folder's)")
+    p.add_argument("--state-dir", default=None, metavar="DIR",
+                   help="the vehicle's state folder: parameters, ULog flight logs, the FTP root, kept across runs "
+                        "as PX4 SITL's rootfs (default ~/.local/state/fcuemu/instance-N; 'none': nothing kept; "
+                        "a --scenario run keeps nothing unless given)")
+    p.add_argument("--clean", action="store_true", help="start as a new vehicle: remove the state folder first")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="set a parameter at start")
     p.add_argument("--mavlink", action="append", default=[], metavar="URL", help="extra fcu MAVLink endpoint")
     p.add_argument("--realtime", action="store_true", help="free-running physics and a real-time fcu loop")
@@ -67,13 +72,21 @@ def spec_from_args(args) -> VehicleSpec:
         raise SystemExit(f"fcuemu sitl: {e}") from None
     if args.slow_start:
         params.setdefault("COM_FAST_START", "0")
+    state_dir = args.state_dir
+    if state_dir is None and not args.scenario:
+        from fcuemu.fcu.storage import default_state_dir
+
+        state_dir = default_state_dir("{instance}")
+    if state_dir == "none":
+        state_dir = None
     return VehicleSpec(airframe=args.airframe, instance=args.instance, seed=args.seed, speed=args.speed,
                         link=args.link, baud=args.baud, home=home, log_dir=args.log_dir, duration_s=args.duration,
                         params_file=args.params, param_set=params, mavlink=list(args.mavlink),
                         realtime=args.realtime, noise=not args.no_noise, wind_ned_m_s=wind,
                         gust_std_m_s=args.gust_std, truth=args.truth, peer_timeout_s=args.peer_timeout,
                         gps_fix_delay_s=8.0 if args.slow_start else 0.0, gcs_link_spec=args.gcs_link,
-                        api_link_spec=args.api_link, gcs_serial_baud=args.gcs_serial, signing_key=args.signing_key)
+                        api_link_spec=args.api_link, gcs_serial_baud=args.gcs_serial, signing_key=args.signing_key,
+                        state_dir=state_dir, clean_state=args.clean)
 
 
 def print_connect_info(v) -> None:
@@ -95,6 +108,11 @@ def print_connect_info(v) -> None:
         if name.startswith("extra"):
             print(f"  extra:   {link['url']}")
     print(f"  sim:     {v.sim_ready['hil']}", flush=True)
+    if v.spec.state_dir:
+        from .vehicle_spec import state_dir_of
+
+        print(f"  state:   {state_dir_of(v.spec, i)}   (parameters, flight logs; --clean for a new vehicle)",
+              flush=True)
 
 
 def print_summary(group: ProcessGroup, wall_s: float) -> None:

@@ -53,6 +53,10 @@ class VehicleSpec:
     gcs_serial_baud: int | None = None  # the GCS link over a vserial pair at this baud (radio emulation: sik)
     signing_key: str | None = None
     signing_file: str | None = None
+    # The vehicle's state folder (fcu/storage.py: parameters, ULog flight logs, the FTP root); "{instance}" in
+    # it becomes the instance number. None: no state folder (nothing persists, no flight logs).
+    state_dir: str | None = None
+    clean_state: bool = False  # remove the state folder first: a new vehicle
 
 
 def fcu_defaults_file(spec: VehicleSpec, directory: str) -> str:
@@ -122,7 +126,13 @@ def fcu_argv(spec: VehicleSpec, instance: int, hil: str, defaults: str) -> list[
         a += ["--signing-key", spec.signing_key]
     if spec.signing_file:
         a += ["--signing-file", spec.signing_file]
+    if spec.state_dir:
+        a += ["--state-dir", state_dir_of(spec, instance)]
     return a
+
+
+def state_dir_of(spec: VehicleSpec, instance: int) -> str | None:
+    return spec.state_dir.replace("{instance}", str(instance)) if spec.state_dir else None
 
 
 @dataclass
@@ -169,6 +179,10 @@ def start_vehicle(spec: VehicleSpec, group: ProcessGroup | None = None, ready_ti
         group.spawn("sim", sim_argv(spec, sim_hil) + ["--pair-token", str(token)])
 
         def spawn_fcu(instance: int, hil: str) -> None:
+            if spec.state_dir and spec.clean_state:
+                from fcuemu.fcu.storage import StateDir
+
+                StateDir(state_dir_of(spec, instance)).clean()
             argv = fcu_argv(spec, instance, hil, defaults) + ["--pair-token", str(token)]
             if gcs_pair is not None:
                 argv += ["--gcs-url", f"serial:{gcs_pair['b']}:{spec.gcs_serial_baud}"]

@@ -55,6 +55,7 @@ class Estimator:
         self._pos = PositionFilter(self.config)
         self.resets = 0
         self.bad_imu_samples = 0
+        self._realign = False
         self._reset()
 
     def set_config(self, config: EstimatorConfig) -> None:
@@ -62,6 +63,11 @@ class Estimator:
         self.config = config
         self._att.configure(config)
         self._pos.configure(config)
+
+    def realign_attitude(self) -> None:
+        """Start the attitude over from the next sample, as at boot (the vehicle at rest after a sensor
+        calibration: the calibration changed what the sensors read)."""
+        self._realign = True
 
     def _reset(self) -> None:
         self._att.reset()
@@ -99,6 +105,10 @@ class Estimator:
             self.bad_imu_samples += 1
             return self.estimate
         self._t_us = t
+        if self._realign and t_prev is not None:
+            self._realign = False
+            att.reset()
+            att.init(s.accel_frd_m_s2, s.mag_frd_gauss)
         if t_prev is None:  # first sample: fast start
             mag = s.mag_frd_gauss if fu & MAG_BITS else None
             att.init(s.accel_frd_m_s2, mag)

@@ -40,6 +40,7 @@ MAG_TURN_STEPS = 12        # headings per side (every 30 deg)
 LEVEL_S = 0.5              # PX4 level calibration window
 LEVEL_MAX_RANGE_DEG = 0.5
 LEVEL_RETRIES = 50
+REALIGN_SAMPLES = 50       # 0.2 s after a calibration the attitude estimate starts over
 DEVICE_ID_IMU, DEVICE_ID_MAG = 1310988, 197388  # PX4 SITL's simulated IMU and magnetometer
 
 
@@ -54,6 +55,7 @@ class CalibrationService:
         self.job = None   # a generator stepped once per new sample
         self.kind = None
         self._last_sample = None
+        self._realign_in = 0  # samples until the attitude estimate starts over (the vehicle back at rest)
 
     @property
     def running(self) -> bool:
@@ -103,6 +105,10 @@ class CalibrationService:
     # -- the task -------------------------------------------------------------------------------
     def task(self, t_us: int) -> None:
         if self.job is None:
+            if self._realign_in:
+                self._realign_in -= 1
+                if not self._realign_in:
+                    self.fw.estimator.realign_attitude()
             return
         bus = self.fw.bus
         if bus.vehicle_status.armed:
@@ -121,6 +127,8 @@ class CalibrationService:
         self.fw.commander.calibrating = False
         if self.pose is not None and kind in ("accel", "mag"):
             self.pose(None)
+        if not cancelled and not failed or kind in ("accel", "mag"):
+            self._realign_in = REALIGN_SAMPLES  # the vehicle settles back on the ground first
         if cancelled:
             self._say("[cal] calibration cancelled", 2)
         elif failed:
@@ -254,19 +262,24 @@ class CalibrationService:
 
     # -- level horizon ---------------------------------------------------------------------------------
     def _level(self):
+        """The tilt the calibrated accelerometer shows at rest (the estimator's attitude follows it;
+        this does not wait for the estimator to settle after another calibration)."""
         n = int(LEVEL_S * RATE_HZ)
         p = self.fw.params
+        bus = self.fw.bus
         for _ in range(LEVEL_RETRIES):
-            rolls, pitches = [], []
+            rolls, pitches, still = [], [], True
             report = self._progress_every(n, 20)
             for k in range(n):
                 yield
-                e = self.fw.bus.estimate
-                rolls.append(e.roll_rad)
-                pitches.append(e.pitch_rad)
+                ax, ay, az = bus.sensor_combined.accel_frd_m_s2
+                rolls.append(math.atan2(-ay, -az))
+                pitches.append(math.atan2(ax, math.sqrt(ay * ay + az * az)))
+                still = still and max(abs(w) for w in bus.estimate.rates_frd_rad_s) < 0.1
                 report(k + 1)
-            if math.degrees(max(rolls) - min(rolls)) < LEVEL_MAX_RANGE_DEG and \
-                    math.degrees(max(pitches) - min(pitches)) < LEVEL_MAX_RANGE_DEG:
+            # the accelerometer's noise spreads single samples: the mean's spread is what moves
+            if still and abs(sum(rolls[:n // 2]) - sum(rolls[n // 2:])) / (n // 2) < math.radians(LEVEL_MAX_RANGE_DEG) \
+                    and abs(sum(pitches[:n // 2]) - sum(pitches[n // 2:])) / (n // 2) < math.radians(LEVEL_MAX_RANGE_DEG):
                 break
         else:
             return "level: motion during calibration"

@@ -9,8 +9,8 @@ retransmission: the reply is sent again, the operation is not repeated (as PX4).
 Supported: list (F name\\tsize / D name entries from an entry offset), open read-only /
 write-only / create (one session per link, PX4's limit), read, burst read (streamed by the
 `transfers` task, burst_complete every ~35 kB, NAK EOF at the end), write, terminate / reset
-sessions, remove file / directory, create directory, rename, truncate, CRC32 (the zlib CRC,
-as PX4's crc32part; computed over several ticks), and `@PARAM/param.pck` (ftp_param.py).
+sessions, remove file / directory, create directory, rename, truncate, CRC32 (PX4's crc32part;
+computed over several ticks), and `@PARAM/param.pck` (ftp_param.py).
 
 Paths are relative to the root ("/" is the root; PX4's /fs/microsd is below it). Refused
 with NAK FILE_PROTECTED: a path with a ".." component, a path through a symbolic link, and
@@ -43,6 +43,12 @@ BURST_CHUNK_BYTES = 35000          # PX4: a burst reports burst_complete after t
 SESSION_IDLE_S = 10.0              # PX4 closes a session without activity
 CRC_BYTES_PER_TICK = 256 * 1024
 FRAME_BYTES = 266
+
+
+def mavlink_crc32(data: bytes, crc: int = 0) -> int:
+    """MAVLink FTP's CRC32 (PX4's crc32part, MAVSDK's Crc32): the reflected 0xEDB88320 CRC, started at 0
+    and without zlib's final inversion."""
+    return zlib.crc32(data, crc ^ 0xFFFFFFFF) ^ 0xFFFFFFFF
 
 
 class FtpError(Exception):
@@ -365,7 +371,7 @@ class FtpServer:
             err = _os_error(e)
             self._reply(ep, target, seq, session, NAK, 2, OP_CRC32, 0, 0, bytes((err.code, err.err)))
             return
-        crc = zlib.crc32(block, crc)
+        crc = mavlink_crc32(block, crc)
         if len(block) == CRC_BYTES_PER_TICK:
             job[1] = crc
             return

@@ -81,7 +81,8 @@ def first_heartbeat(instance: int = 37) -> dict:
     sock.settimeout(10.0)
     parser = m.MAVLink(None)
     t0 = time.monotonic()
-    proc = subprocess.Popen([sys.executable, "-m", "fcuemu.tools.cli", "sitl", "--instance", str(instance)],
+    proc = subprocess.Popen([sys.executable, "-m", "fcuemu.tools.cli", "sitl", "--instance", str(instance),
+                             "--state-dir", "none"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     try:
         while True:
