@@ -42,7 +42,18 @@ CASES = {
                                      "stopped", "landed and disarmed"]),
     "telemetry": (4.0, 60, ["connect-to-armable", "position:", "home:", "battery:", "gps:", "landed state:"]),
     "params": (4.0, 60, ["reads back 7.5", "reads back 2", "out-of-range set refused", "still 7.5", "restored"]),
+    # These need the vehicle's state folder (flight logs, the FTP root): a temporary one each.
+    "log_files": (4.0, 90, ["armed: the vehicle logs", "1 logs on the vehicle", "downloaded log 0",
+                            "ULog topics:", "vehicle_attitude"]),
+    "ftp": (4.0, 90, ["/fs/microsd: log, params", "CRC32 on the vehicle matches", "downloaded back intact",
+                      "removed", "@PARAM/param.pck:"]),
+    "shell": (4.0, 60, ["NuttShell", "HW arch: FCUEMU_SITL", "MPC_XY_VEL_MAX", "TOPIC: vehicle_attitude",
+                        "arming state: STANDBY", "transfers"]),
+    "calibration": (10.0, 240, ["gyro calibration done", "back orientation detected", "accelerometer calibration done",
+                                "magnetometer calibration done", "level horizon calibration done",
+                                "CAL_ACC0_{XOFF"]),
 }
+STATEFUL = {"log_files", "ftp", "shell", "calibration"}
 
 
 def _run_example(binding: str, name: str, v) -> tuple[str, float]:
@@ -53,8 +64,9 @@ def _run_example(binding: str, name: str, v) -> tuple[str, float]:
     env.pop("PYTHONPATH", None)  # the example must stand on its own (plus the installed bindings)
     t0 = time.monotonic()
     try:
-        proc = subprocess.run([sys.executable, str(script), url], stdin=subprocess.DEVNULL, capture_output=True,
-                              text=True, timeout=timeout_s, env=env, cwd=str(ROOT))
+        extra = [str(v.spec.state_dir)] if name == "log_files" else []  # where the download goes
+        proc = subprocess.run([sys.executable, str(script), url, *extra], stdin=subprocess.DEVNULL,
+                              capture_output=True, text=True, timeout=timeout_s, env=env, cwd=str(ROOT))
     except subprocess.TimeoutExpired as e:
         out = (e.stdout or b"").decode(errors="replace") if isinstance(e.stdout, bytes) else (e.stdout or "")
         pytest.fail(f"{binding}/{name}.py did not finish in {timeout_s} s:\n{_tail(out)}")
@@ -71,9 +83,9 @@ def _tail(out: str, n: int = 60) -> str:
 
 @pytest.mark.parametrize("name", list(CASES))
 @pytest.mark.parametrize("binding", ["native", "grpc"])
-def test_example(binding, name, vehicle_factory):
+def test_example(binding, name, vehicle_factory, tmp_path):
     speed, _, milestones = CASES[name]
-    v = vehicle_factory(speed=speed)
+    v = vehicle_factory(speed=speed, state_dir=str(tmp_path / "state") if name in STATEFUL else None)
     out, wall = _run_example(binding, name, v)
     for text in milestones:
         assert text in out, f"{binding}/{name}.py never printed {text!r}:\n{_tail(out)}"
