@@ -103,7 +103,6 @@ class Logger:
         w.sync()
         self.writer = w
         self.current_path = path
-        w.log_string(6, t_us, f"[logger] {path}")
 
     def stop(self) -> None:
         w, self.writer = self.writer, None
