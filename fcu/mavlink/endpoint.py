@@ -177,6 +177,18 @@ class Endpoint:
         self._out.append(buf)
         self._out_len += len(buf)
 
+    def queue_packed(self, buf: bytes) -> None:
+        """A frame already packed with this endpoint's codec (the iolib.fast encoders), sent with the
+        next `flush()` like `queue`d messages."""
+        self.stats.tx_msgs += 1
+        self.stats.tx_bytes += len(buf)
+        if self.tlog is not None:
+            self.tlog(buf)
+        if self._out_len + len(buf) > BATCH_BYTES:
+            self.flush()
+        self._out.append(buf)
+        self._out_len += len(buf)
+
     def flush(self) -> None:
         if self._out:
             self.transport.send(b"".join(self._out) if len(self._out) > 1 else self._out[0])

@@ -28,6 +28,8 @@ import struct
 import time
 import zlib
 
+from fcuemu.iolib.fast import Encoder
+
 from . import ftp_param
 from .dialect import mavlink as m
 
@@ -98,6 +100,7 @@ class FtpServer:
         self.sessions: dict = {}    # endpoint -> _Session
         self.last_reply: dict = {}  # endpoint -> (seq, payload bytes)
         self.crc_jobs: dict = {}    # endpoint -> [fh, crc, header fields, target]
+        self._encoders: dict = {}   # endpoint -> burst packets on the fast path (iolib/fast.py)
         self.stats = {"requests": 0, "naks": 0, "burst_packets": 0, "bytes_read": 0}
 
     @property
@@ -165,7 +168,13 @@ class FtpServer:
                cache: bool = True) -> None:
         payload = HDR.pack(seq, session, code, size, req_opcode, burst_complete, 0, offset) + data
         payload = payload.ljust(HDR.size + MAX_DATA, b"\0")
-        if cache and size <= 4:  # small replies are remembered for a retransmitted request (PX4)
+        if not cache:  # a stream packet: batched with the tick's others, packed on the fast path
+            enc = self._encoders.get(ep)
+            if enc is None:
+                enc = self._encoders[ep] = Encoder(m.MAVLink_file_transfer_protocol_message, ep.mav)
+            ep.queue_packed(enc.pack(0, target[0], target[1], payload))
+            return
+        if size <= 4:  # small replies are remembered for a retransmitted request (PX4)
             self.last_reply[ep] = (seq, payload)
         ep.send(m.MAVLink_file_transfer_protocol_message(0, target[0], target[1], payload))
 

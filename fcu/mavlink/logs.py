@@ -18,6 +18,8 @@ import calendar
 import os
 import time
 
+from fcuemu.iolib.fast import Encoder
+
 from ..logger.logger import log_files
 
 from .dialect import mavlink as m
@@ -66,6 +68,7 @@ class LogServer:
         self.log_dir = log_dir
         self.current_log = current_log  # the path being written, never erased
         self.sessions: dict = {}  # endpoint -> _Session
+        self._encoders: dict = {}  # endpoint -> LOG_DATA on the fast path (iolib/fast.py)
         self.stats = {"entries_sent": 0, "data_sent": 0, "bytes_sent": 0}
 
     @property
@@ -174,7 +177,10 @@ class LogServer:
                     data = s.fh.read(want)
                 except OSError:
                     data = b""
-            ep.queue(m.MAVLink_log_data_message(s.log_id, s.ofs, len(data), data.ljust(DATA_LEN, b"\0")))
+            enc = self._encoders.get(ep)
+            if enc is None:
+                enc = self._encoders[ep] = Encoder(m.MAVLink_log_data_message, ep.mav)
+            ep.queue_packed(enc.pack(s.log_id, s.ofs, len(data), data.ljust(DATA_LEN, b"\0")))
             used += DATA_FRAME_BYTES
             self.stats["data_sent"] += 1
             self.stats["bytes_sent"] += len(data)

@@ -101,18 +101,18 @@ def _commander(env, args):
                           f"landed: {vs.landed} (MAV_LANDED_STATE {vs.landed_state})",
                           f"failsafe: {vs.failsafe or 'none'}", f"pre-arm checks: {'pass' if vs.prearm_ok else 'fail'}"
                           f" ({failures})", f"vehicle time: {t / 1e6:.3f} s"])
-    actions = {"arm": lambda: c.request_arm(t, force), "disarm": lambda: c.request_disarm(t, force),
-               "takeoff": lambda: (c.request_arm(t, force) if not c.armed else None) or c.takeoff(t),
-               "land": lambda: c.land(t)}
-    if sub not in actions:
-        return f"commander: unknown command {sub!r}"
-    if sub == "takeoff" and not c.armed:
+    if sub == "arm":
         r = c.request_arm(t, force)
-        if not r.ok:
-            return r.reason or "arming refused"
-        r = c.takeoff(t)
+    elif sub == "disarm":
+        r = c.request_disarm(t, force)
+    elif sub == "land":
+        r = c.land(t)
+    elif sub == "takeoff":  # PX4's `commander takeoff` arms first
+        r = c.request_arm(t, force) if not c.armed else None
+        if r is None or r.ok:
+            r = c.takeoff(t)
     else:
-        r = actions[sub]()
+        return f"commander: unknown command {sub!r}"
     return "" if r.ok else (r.reason or f"{sub} refused")
 
 

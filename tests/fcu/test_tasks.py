@@ -85,9 +85,10 @@ def _recorded_flight(state_dir):
     _calibrate(vehicle, v.time_us, param5=2)  # level horizon
     v.run_to(4_500_000)
     assert not vehicle.services.calibration.running
+    v.run_to(7_500_000)  # the attitude estimate starts over after a calibration: aligned again
     assert v.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1) == 0
     assert v.command(mavlink.MAV_CMD_NAV_TAKEOFF) == 0
-    v.run_to(12_500_000)
+    v.run_to(15_500_000)
     assert v.fw.commander.mode.name == "AUTO.LOITER"
     # Offboard attitude (the navigator hands the position controller nothing).
     for k in range(30):

@@ -29,7 +29,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seconds", type=float, default=60.0, help="vehicle seconds per lockstep/MIL/real-time run")
     p.add_argument("--out", default="BENCHMARKS.md", help="markdown file to write")
     p.add_argument("--only", default="", help="comma-separated subset: lockstep_udp, lockstep_pty, mil, micro, "
-                   "realtime, mavsdk, mission, start")
+                   "realtime, mavsdk, mission, start, services")
 
 
 def machine() -> str:
@@ -70,7 +70,7 @@ def run(args) -> int:
     from .plant import measure as plant_measure
 
     wanted = set(filter(None, args.only.split(","))) or {"lockstep_udp", "lockstep_pty", "mil", "micro", "realtime",
-                                                         "mavsdk", "mission", "start"}
+                                                         "mavsdk", "mission", "start", "services"}
     results: dict[str, dict] = {}
     notes: dict[str, str] = {}
     t0 = time.monotonic()
@@ -123,6 +123,19 @@ def run(args) -> int:
         rep("mission_upload_100_s", lambda: clients.mission_upload(100), "upload_s")
     if "start" in wanted:
         rep("first_heartbeat_s", clients.first_heartbeat, "first_heartbeat_s")
+    if "services" in wanted:
+        from . import services
+
+        rep("log_download_udp_kB_s", lambda: services.log_download_udp(30.0), "log_kB_s",
+            lambda r: f"a {r['log_kB']:.0f} kB ULog (30 s armed) over the API link (UDP), vehicle at speed 1; "
+                      f"FTP burst read of the same file {r['ftp_kB_s']:.0f} kB/s; core-task overruns "
+                      f"{r['core_overruns']} of {r['core_runs']} runs in the whole run; transfers task p99 "
+                      f"{r['transfers_p99_us']:.0f} us, max {r['transfers_max_us']:.0f} us; ulog task mean "
+                      f"{r['ulog_mean_us']:.0f} us")
+        rep("log_download_57600_kB_s", lambda: services.log_download_radio(8.0, 57600), "log_kB_s",
+            lambda r: f"a {r['log_kB']:.0f} kB ULog over the API link behind an emulated 57600 baud radio "
+                      f"({r['line_kB_s']:.2f} kB/s line, telemetry streams sharing it), speed 1; core-task "
+                      f"overruns {r['core_overruns']} of {r['core_runs']} runs")
     write(args.out, results, notes, args, time.monotonic() - t0)
     print(f"wrote {args.out}")
     return 0
