@@ -128,8 +128,10 @@ def run(args) -> int:
 
         rep("log_download_udp_kB_s", lambda: services.log_download_udp(30.0), "log_kB_s",
             lambda r: f"a {r['log_kB']:.0f} kB ULog (30 s armed) over the API link (UDP), vehicle at speed 1; "
-                      f"FTP burst read of the same file {r['ftp_kB_s']:.0f} kB/s; core-task overruns "
-                      f"{r['core_overruns']} of {r['core_runs']} runs in the whole run; transfers task p99 "
+                      f"FTP burst read of the same file {r['ftp_kB_s']:.0f} kB/s; core tasks over budget in "
+                      f"{r['core_overrun_pct_download']:.1f} % of their runs during the download, "
+                      f"{r['core_overrun_pct_idle']:.1f} % as long again without (`top` over the shell); "
+                      f"transfers task p99 "
                       f"{r['transfers_p99_us']:.0f} us, max {r['transfers_max_us']:.0f} us; ulog task mean "
                       f"{r['ulog_mean_us']:.0f} us")
         rep("log_download_57600_kB_s", lambda: services.log_download_radio(8.0, 57600), "log_kB_s",

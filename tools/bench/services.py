@@ -93,6 +93,33 @@ def _ftp_read(c, sysid: int, path: str) -> tuple[int, float]:
     return got, wall
 
 
+CORE = ("estimator", "estimator_status", "commander", "navigator", "position", "attitude", "mixer", "hil_out")
+
+
+def _top(c) -> dict:
+    """The fcu's task statistics now, read with the MAVLink shell's `top`: name -> (runs, overruns, max us)."""
+    c.mav.serial_control_send(10, 2, 0, 0, 4, list(b"top\n".ljust(70, b"\0")))
+    out, end = b"", time.monotonic() + 10.0
+    while not out.rstrip().endswith(b"nsh>") or b"share%" not in out:
+        r = c.recv_match(type="SERIAL_CONTROL", blocking=True, timeout=1.0)
+        if time.monotonic() > end:
+            raise RuntimeError("no answer from the shell")
+        if r is not None:
+            out += bytes(r.data[:r.count])
+    rows = {}
+    for line in out.decode(errors="replace").splitlines():
+        f = line.split()
+        if len(f) == 10 and f[2].isdigit():
+            rows[f[0]] = (int(f[2]), int(f[8]), float(f[6]))
+    return rows
+
+
+def _delta(a: dict, b: dict) -> tuple[int, int]:
+    runs = sum(b[t][0] - a[t][0] for t in CORE if t in a and t in b)
+    over = sum(b[t][1] - a[t][1] for t in CORE if t in a and t in b)
+    return runs, over
+
+
 def _overruns(v) -> dict:
     v.stop()
     fcu = v.group.children.get("fcu")
@@ -111,12 +138,19 @@ def log_download_udp(log_s: float = 30.0) -> dict:
     try:
         v.resume()
         c = _api(v)
+        t0 = _top(c)
         got, wall = _download(c, v.sysid, 120.0)
+        t1 = _top(c)
+        time.sleep(wall)  # as long again without a download: the baseline
+        t2 = _top(c)
         ftp_got, ftp_wall = _ftp_read(c, v.sysid, _log_path(v))
         c.close()
     finally:
         stats = _overruns(v)
-    return {"log_kB": got / 1e3, "log_kB_s": got / 1e3 / wall, "ftp_kB_s": ftp_got / 1e3 / ftp_wall, **stats}
+    (dl_runs, dl_over), (idle_runs, idle_over) = _delta(t0, t1), _delta(t1, t2)
+    return {"log_kB": got / 1e3, "log_kB_s": got / 1e3 / wall, "ftp_kB_s": ftp_got / 1e3 / ftp_wall,
+            "core_overrun_pct_download": 100.0 * dl_over / max(1, dl_runs),
+            "core_overrun_pct_idle": 100.0 * idle_over / max(1, idle_runs), **stats}
 
 
 def log_download_radio(log_s: float = 8.0, baud: int = 57600) -> dict:
@@ -128,7 +162,8 @@ def log_download_radio(log_s: float = 8.0, baud: int = 57600) -> dict:
         c.close()
     finally:
         stats = _overruns(v)
-    return {"log_kB": got / 1e3, "log_kB_s": got / 1e3 / wall, "line_kB_s": baud / 10 / 1e3, **stats}
+    return {"log_kB": got / 1e3, "log_kB_s": got / 1e3 / wall, "line_kB_s": baud / 10 / 1e3, "wall_s": wall,
+            **stats}
 
 
 def _log_path(v) -> str:
