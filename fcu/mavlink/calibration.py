@@ -44,10 +44,6 @@ REALIGN_SAMPLES = 50       # 0.2 s after a calibration the attitude estimate sta
 DEVICE_ID_IMU, DEVICE_ID_MAG = 1310988, 197388  # PX4 SITL's simulated IMU and magnetometer
 
 
-def _nan(x) -> bool:
-    return x != x
-
-
 class CalibrationService:
     def __init__(self, fw, pose=None):
         self.fw = fw
@@ -66,9 +62,10 @@ class CalibrationService:
 
     # -- the command --------------------------------------------------------------------------
     def command(self, c, t_us: int) -> CommandResult:
-        p = [0.0 if _nan(v) else v for v in (c.param1, c.param2, c.param3, c.param4, c.param5, c.param6,
-                                              getattr(c, "param7", 0.0) if c.get_type() == "COMMAND_LONG" else 0.0)]
-        ints = [int(round(v)) for v in p]
+        p = [v if math.isfinite(v) else 0.0 for v in (c.param1, c.param2, c.param3, c.param4, c.param5, c.param6,
+                                                       getattr(c, "param7", 0.0) if c.get_type() == "COMMAND_LONG"
+                                                       else 0.0)]
+        ints = [int(round(max(-1e6, min(1e6, v)))) for v in p]
         if not any(ints):  # cancel
             if self.running:
                 self._finish(cancelled=True)
