@@ -18,6 +18,7 @@ import sys
 
 from fcuemu.iolib.wire import GCS_PORT
 
+from .commands.cmd_console import cmd_nsh
 from .commands.cmd_flight import cmd_arm, cmd_disarm, cmd_goto, cmd_hold, cmd_land, cmd_mode, cmd_rtl, cmd_takeoff
 from .commands.cmd_logs import cmd_log, cmd_plot
 from .commands.cmd_mission import (cmd_mission_clear, cmd_mission_download, cmd_mission_start, cmd_mission_status,
@@ -115,6 +116,9 @@ def build_parser() -> Parser:
         x.add_argument("--disarmed", action="store_true", help="with --wait: also wait for the auto-disarm")
         x.add_argument("--wait-timeout", type=float, default=120.0, metavar="S")
         tmo(x, 5.0)
+    x = _add(sub, "nsh", cmd_nsh, c, "the vehicle's MAVLink shell (PX4 nsh): run LINEs, or read them from stdin")
+    x.add_argument("lines", nargs="*", metavar="LINE", help="e.g. 'ver all' 'param show MPC_*' 'listener vehicle_status'")
+    tmo(x, 10.0)
     x = _add(sub, "hold", cmd_hold, c, "hold position (AUTO.LOITER)")
     tmo(x, 5.0)
     x = _add(sub, "mode", cmd_mode, c, "set the flight mode (PX4 names: " + ", ".join(modes.COMMAND_MODES[:10]) + ")")

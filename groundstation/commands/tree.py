@@ -9,7 +9,7 @@ COMMAND_TREE = {
     "status": None, "watch": None, "arm": None, "disarm": None, "takeoff": None, "land": None, "rtl": None,
     "hold": None, "mode": None, "goto": None, "link": None, "wait": None, "vehicles": None,
     "log": ["list", "last", "info"],
-    "plot": None, "shell": None,
+    "plot": None, "shell": None, "nsh": None,
     "mission": ["upload", "download", "clear", "start", "status"],
     "signing": ["setup", "key", "disable"],
     "param": ["list", "get", "set", "save", "load", "diff"],

@@ -286,3 +286,14 @@ def test_gcs_several_vehicles_listed_and_chosen_by_sysid(vehicle_factory, tmp_pa
     assert rc == 0 and doc["vehicle"]["sysid"] == b.sysid
     rc, out, err = gcs(url, "--sysid", "77", "--connect-timeout", "1", "status", tmp=tmp_path)
     assert rc == 2 and "77" in err
+
+
+def test_gcs_nsh_runs_lines_in_the_vehicles_mavlink_shell(vehicle_factory, tmp_path):
+    v = vehicle_factory(speed=IDLE)
+    rc, out, err, doc = gcs(url_of(v), "nsh", "ver hw", "param set NAV_DLL_ACT 2", "no-such-command", tmp=tmp_path,
+                            json_doc=True, sysid=v.sysid)
+    assert rc == 0 and doc["ok"], err
+    outputs = [c["output"] for c in doc["commands"]]
+    assert outputs == ["HW arch: FCUEMU_SITL", "NAV_DLL_ACT: curr: 0 -> new: 2", "nsh: no-such-command: command not found"]
+    rc, out, err = ok(gcs(url_of(v), "param", "get", "NAV_DLL_ACT", tmp=tmp_path, sysid=v.sysid))
+    assert "NAV_DLL_ACT = 2" in out
