@@ -10,6 +10,7 @@ real-time factor, and the fcu's per-task execution profile with overruns.
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import sys
 import time
@@ -79,6 +80,9 @@ def spec_from_args(args) -> VehicleSpec:
         state_dir = default_state_dir("{instance}")
     if state_dir == "none":
         state_dir = None
+    elif state_dir and os.path.exists(state_dir.replace("{instance}", "0")) and \
+            not os.path.isdir(state_dir.replace("{instance}", "0")):
+        raise SystemExit(f"fcuemu sitl: --state-dir {state_dir}: not a directory")
     return VehicleSpec(airframe=args.airframe, instance=args.instance, seed=args.seed, speed=args.speed,
                         link=args.link, baud=args.baud, home=home, log_dir=args.log_dir, duration_s=args.duration,
                         params_file=args.params, param_set=params, mavlink=list(args.mavlink),

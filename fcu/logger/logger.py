@@ -40,6 +40,7 @@ class Logger:
         self._last: list = []
         self._next_us: list[int] = []
         self.calibrating = lambda: False
+        self.failed = False  # the log folder could not be written: no more logs this run (as PX4 without SD)
         params.subscribe(self._on_param)
 
     # -- the task ----------------------------------------------------------------------------
@@ -47,7 +48,8 @@ class Logger:
         armed = self.bus.vehicle_status.armed
         mode = self.params["SDLOG_MODE"]
         if self.writer is None:
-            if mode >= 0 and (armed and not self._was_armed or mode == 2 or (mode == 1 and not self._booted_log_done)):
+            start = (armed and not self._was_armed) or mode == 2 or (mode == 1 and not self._booted_log_done)
+            if mode >= 0 and start and not self.failed:
                 self._start(t_us)
         elif mode < 0 or (not armed and self._was_armed and mode != 2):
             self._booted_log_done = True
@@ -94,8 +96,8 @@ class Logger:
             path = self._new_path()
             w = ULogWriter(path, t_us, self.info, {n: p[n] for n in p.names()})
         except OSError as e:
-            print(f"fcu: logger: cannot start a log in {self.log_dir}: {e}", file=sys.stderr)
-            self.params.set("SDLOG_MODE", -1)  # as PX4 when the SD card fails: logging stops
+            print(f"fcu: logger: cannot start a log in {self.log_dir}: {e}; logging stops", file=sys.stderr)
+            self.failed = True
             return
         self._ids = w.add_topics([(t.name, t.fields) for t in TOPICS])
         self._last = [None] * len(TOPICS)

@@ -182,6 +182,10 @@ def test_state_persists_across_a_restart(flown):
         assert struct.unpack("<i", struct.pack("<f", p.param_value))[0] == 2  # set through the shell before
         w.conn.mav.log_request_list_send(w.sysid, 1, 0, 0xFFFF)
         assert w.recv("LOG_ENTRY").num_logs == 1
+        w.conn.mav.log_erase_send(w.sysid, 1)
+        w.conn.mav.log_request_list_send(w.sysid, 1, 0, 0xFFFF)
+        e = w.recv("LOG_ENTRY")
+        assert (e.num_logs, e.size) == (0, 0) and not log_files(state.log_dir)  # PX4: one entry saying none
 
 
 def _content(path):

@@ -47,3 +47,29 @@ def test_a_written_log_reads_back_in_pyulog(tmp_path):
     assert log.initial_parameters == {"MPC_XY_VEL_MAX": 12.0, "NAV_DLL_ACT": 2}
     assert [(c[1], c[2]) for c in log.changed_parameters] == [("MPC_XY_VEL_MAX", 10.0)]
     assert [(m.log_level_str(), m.message) for m in log.logged_messages] == [("WARNING", "a warning")]
+
+
+@pytest.mark.parametrize("mode,files", [(-1, 0), (0, 2), (1, 2), (2, 1)])
+def test_sdlog_mode_chooses_when_logs_are_written(tmp_path, mode, files):
+    """Two armed flights: -1 none; 0 one per flight; 1 from boot to the first disarm, then per flight; 2 one."""
+    from fcuemu.fcu.estimator.geo import LocalFrame
+    from fcuemu.fcu.logger.logger import Logger, log_files
+    from fcuemu.fcu.params import ParamRegistry
+    from fcuemu.fcu.topics import Bus, VehicleStatus
+
+    params = ParamRegistry()
+    params.set("SDLOG_MODE", mode)
+    bus = Bus()
+    clock = iter(range(10_000, 10_000_000, 1000))
+    logger = Logger(bus, params, LocalFrame(), str(tmp_path), sysid=1, info={"sys_name": "t"},
+                    wall_utc_s=lambda: float(next(clock)))
+    t = 0
+    for armed in [False] * 5 + [True] * 5 + [False] * 5 + [True] * 5 + [False] * 5:
+        t += 4000
+        bus.vehicle_status = VehicleStatus(time_us=t, armed=armed)
+        logger.task(t)
+    logger.stop()
+    found = log_files(str(tmp_path))
+    assert len(found) == files
+    for path in found:
+        assert ULog(path).get_dataset("vehicle_status")
