@@ -186,7 +186,7 @@ class Telemetry:
                 | m.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE | m.MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET
                 | m.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
                 | m.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT | m.MAV_PROTOCOL_CAPABILITY_MAVLINK2
-                | m.MAV_PROTOCOL_CAPABILITY_FLIGHT_TERMINATION)
+                | m.MAV_PROTOCOL_CAPABILITY_FLIGHT_TERMINATION | m.MAV_PROTOCOL_CAPABILITY_FTP)
         custom = list(b"fcuemu\x00\x00")
         return m.MAVLink_autopilot_version_message(caps, FLIGHT_SW_VERSION, 0, 0, 0, custom, [0] * 8, [0] * 8,
                                                    0, 0, 0x4643550000000000 + self.sysid, [0] * 18)
