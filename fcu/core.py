@@ -32,6 +32,7 @@ from .mission.fence import FenceStore
 from .mission.rally import RallyStore
 from .mission.store import MissionStore
 from .modes.context import CruiseSpeed, ModeContext
+from .sensors.correction import SensorCorrection
 from .tasks import CONTROL_HZ, SLOW_HZ
 from .topics import (BARO_BITS, IDLE_OUTPUTS, MAG_BITS, NAN, ActuatorOutputs, AttitudeSetpoint, Bus, ControlMode,
                      OffboardSetpoint, RatesSetpoint, SensorTimes, StatusEvent, TakeoffStatus, TorqueThrustSetpoint,
@@ -76,6 +77,7 @@ class Firmware:
         self.commander = Commander(ModeContext(self.bus, params, self.mission, self.frame, self.cruise, self.event,
                                                self.fence, self.rally))
         self.control = ControlChain(params)
+        self.correction = SensorCorrection(params)
         self._params_version = params.version
         self._slow_ticks = 0
         self._last_slow_us = None
@@ -141,6 +143,7 @@ class Firmware:
             return
         self._params_version = p.version
         self.estimator.set_config(EstimatorConfig.from_params(p))
+        self.correction = SensorCorrection(p)
         try:
             self.control.refresh()
         except AllocationError as e:  # keep flying on the previous geometry, say why
@@ -165,6 +168,7 @@ class Firmware:
             self._battery_pending = None
         vs = bus.vehicle_status
         self.estimator.in_air = vs.armed and not vs.landed
+        s = bus.sensor_combined = self.correction.apply(s)
         est = self.estimator.update_imu(s)
         if self.use_truth and bus.truth is not None:
             est = self._truth_estimate(est)

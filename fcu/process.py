@@ -26,7 +26,7 @@ import sys
 import time
 
 from fcuemu.iolib.args import parse_assignments
-from fcuemu.iolib.snapshot import default_state_dir, ensure_state_dir
+from fcuemu.iolib.snapshot import default_snapshot_dir, ensure_snapshot_dir
 from fcuemu.iolib.fast import Decoder, Encoder
 from fcuemu.iolib.spin import SpinGovernor
 from fcuemu.iolib.tlog import TlogWriter
@@ -43,6 +43,7 @@ from .mavlink.vehicle import VehicleInterface
 from .params import ParamError, ParamRegistry
 from .scheduler import Scheduler
 from .snapshot import started
+from .storage import StateDir
 from .tasks import CONTROL_HZ, add_tasks
 
 EXIT_PEER_LOST = 3
@@ -115,6 +116,13 @@ class FcuProcess:
     def __init__(self, args):
         self.args = args
         self.sysid = args.sysid if args.sysid is not None else 1 + args.instance
+        self.state = None
+        if getattr(args, "state_dir", None):
+            self.state = StateDir(args.state_dir).create()
+            if not args.params:
+                args.params = self.state.params_file
+            if not getattr(args, "signing_file", None):
+                args.signing_file = self.state.signing_file
         self.params = self._load_params(args)
         self.t_us = 0
         self.utc_start_us = int(args.utc_start * 1e6)
@@ -143,7 +151,8 @@ class FcuProcess:
         self.links = links
         self.vehicle = VehicleInterface(self.fw, links, sysid=self.sysid, airframe=args.airframe_name,
                                         forward_to_sim=self._forward_to_sim, clock_utc_us=self._utc_us,
-                                        onboard_links={"api"}, link_config=LinkConfig.from_args(args))
+                                        onboard_links={"api"}, link_config=LinkConfig.from_args(args),
+                                        state=self.state)
         self.steplog = None
         if self.log_dir:
             from fcuemu.iolib.steplog import StepLog
@@ -167,7 +176,7 @@ class FcuProcess:
         self._pending_sim_acks: list = []
         self.snapshots = self.vehicle.snapshots = SnapshotService(
             self.fw, self.sched, self.vehicle, forward_to_sim=self._forward_to_sim, lockstep=not args.realtime,
-            state_dir=ensure_state_dir(args.state_dir or default_state_dir(self.sysid)), on_restored=self._on_restored)
+            snapshot_dir=ensure_snapshot_dir(args.snapshot_dir or default_snapshot_dir(self.sysid)), on_restored=self._on_restored)
 
     # -- set-up -------------------------------------------------------------
     @staticmethod

@@ -20,6 +20,7 @@ import sys
 from fcuemu.iolib import argtypes as at
 from fcuemu.iolib.wire import GCS_PORT
 
+from .commands.cmd_console import cmd_nsh
 from .commands.cmd_flight import cmd_arm, cmd_disarm, cmd_goto, cmd_hold, cmd_land, cmd_mode, cmd_rtl, cmd_takeoff
 from .commands.cmd_logs import cmd_log, cmd_plot
 from .commands.cmd_fence import (cmd_fence_clear, cmd_fence_download, cmd_fence_upload, cmd_rally_clear,
@@ -125,6 +126,9 @@ def build_parser() -> Parser:
         x.add_argument("--disarmed", action="store_true", help="with --wait: also wait for the auto-disarm")
         x.add_argument("--wait-timeout", type=at.positive, default=120.0, metavar="S")
         tmo(x, 5.0)
+    x = _add(sub, "nsh", cmd_nsh, c, "the vehicle's MAVLink shell (PX4 nsh): run LINEs, or read them from stdin")
+    x.add_argument("lines", nargs="*", metavar="LINE", help="e.g. 'ver all' 'param show MPC_*' 'listener vehicle_status'")
+    tmo(x, 10.0)
     x = _add(sub, "hold", cmd_hold, c, "hold position (AUTO.LOITER)")
     tmo(x, 5.0)
     x = _add(sub, "mode", cmd_mode, c, "set the flight mode (PX4 names: " + ", ".join(modes.COMMAND_MODES[:10]) + ")")
@@ -200,8 +204,8 @@ def build_parser() -> Parser:
         x.add_argument("file", nargs="?", metavar="FILE", help="a snapshot file on this machine")
         x.add_argument("--slot", type=int, default=0 if name == "save" else None, metavar="N",
                        help="the vehicle's slot" + (" (default 0)" if name == "save" else ""))
-        x.add_argument("--state-dir", default=None, metavar="DIR",
-                       help="the vehicle's state directory (default: fcuemu's for its system id)")
+        x.add_argument("--snapshot-dir", default=None, metavar="DIR",
+                       help="the vehicle's snapshot directory (default: fcuemu's for its system id)")
     _add(snsub, "reset", cmd_snapshot_reset, c, "back to the state just after start (paused)")
     x = _add(sub, "link", cmd_link, c, "link quality: message rates, packet loss, round-trip time")
     x.add_argument("--duration", type=at.positive, default=3.0, metavar="S", help="measuring time (default 3 s)")

@@ -108,31 +108,31 @@ def check_airframe(meta: dict, name: str, what: str = "snapshot", digest: str | 
                             "(the airframe file changed)")
 
 
-# -- the state directory: numbered slots, private to the user --------------------------------------
-def default_state_dir(sysid: int) -> str:
+# -- the snapshot directory: numbered slots, private to the user --------------------------------------
+def default_snapshot_dir(sysid: int) -> str:
     """Where a vehicle with this system id keeps its snapshot slots unless told otherwise."""
     uid = os.getuid() if hasattr(os, "getuid") else 0
     return os.path.join(tempfile.gettempdir(), f"fcuemu-{uid}", f"vehicle-{sysid}")
 
 
-def ensure_state_dir(path: str) -> str:
+def ensure_snapshot_dir(path: str) -> str:
     """Create `path` (mode 0700) if needed; refuse one another user could write into."""
     os.makedirs(path, mode=0o700, exist_ok=True)
     parent = os.path.dirname(os.path.abspath(path))
     for d in (parent, path) if os.path.basename(parent).startswith("fcuemu-") else (path,):
         st = os.stat(d)
         if hasattr(os, "getuid") and (st.st_uid != os.getuid() or st.st_mode & (stat.S_IWGRP | stat.S_IWOTH)):
-            raise SnapshotError(f"state directory {d} belongs to someone else or others can write to it")
+            raise SnapshotError(f"snapshot directory {d} belongs to someone else or others can write to it")
     return path
 
 
-def slot_path(state_dir: str, slot: int) -> str:
-    return os.path.join(state_dir, f"slot-{int(slot)}{SUFFIX}")
+def slot_path(snapshot_dir: str, slot: int) -> str:
+    return os.path.join(snapshot_dir, f"slot-{int(slot)}{SUFFIX}")
 
 
-def part_path(state_dir: str, slot: int, part: str) -> str:
+def part_path(snapshot_dir: str, slot: int, part: str) -> str:
     """Where one process leaves its part of a slot for the other to merge (the sim's, for the fcu)."""
-    return f"{slot_path(state_dir, slot)}.{part}-part"
+    return f"{slot_path(snapshot_dir, slot)}.{part}-part"
 
 
 # -- state capture ------------------------------------------------------------------------------

@@ -40,6 +40,8 @@ FAULTS = {name: fid for fid, name in FAULT_IDS.items()}
 # FAILURE_TYPE (MAVLink's numbers), param4 = instance (0 = all). The final COMMAND_ACK says whether the
 # sim applied it (ACCEPTED), has no such instance (DENIED) or does not model the pair (UNSUPPORTED).
 DISTURB_FAILURE = 3
+DISTURB_POSE = 4         # param2..4 = roll, pitch, yaw (deg): hold the vehicle still in that attitude (a person
+                         # turning it on the bench, e.g. for a calibration); param2 NaN = let go
 # MAVLink's FAILURE_UNIT / FAILURE_TYPE numbers (common.xml), as the commands carry them.
 FAILURE_UNITS = {"gyro": 0, "accel": 1, "mag": 2, "baro": 3, "gps": 4, "optical_flow": 5, "vio": 6,
                  "distance_sensor": 7, "airspeed": 8, "battery": 100, "motor": 101, "servo": 102,
@@ -62,7 +64,7 @@ FCU_FAILURES = frozenset({(FAILURE_UNITS["rc_signal"], FAILURE_TYPES["off"]),
 SIM_COMMANDS = (SIM_CONTROL_CMD, SIM_DISTURB_CMD)  # what the fcu relays to the sim
 
 # -- snapshots: COMMAND_LONG to the fcu, which has the sim do its part first -------------------------
-SNAPSHOT_CMD = 31013  # MAV_CMD_USER_4; param1 action, param2 slot (a file in the vehicle's state directory)
+SNAPSHOT_CMD = 31013  # MAV_CMD_USER_4; param1 action, param2 slot (a file in the vehicle's snapshot directory)
 SNAPSHOT_SAVE, SNAPSHOT_LOAD, SNAPSHOT_RESET = 0, 1, 2  # param1 of SNAPSHOT_CMD (reset: the state at start)
 # The final COMMAND_ACK comes when both processes are done; result_param2 = the vehicle time in ms.
 

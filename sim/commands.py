@@ -1,10 +1,11 @@
 """COMMAND_LONG the sim serves on its HIL link: disturbances and time control.
 
 Disturbances (scenarios): COMMAND_LONG `SIM_DISTURB_CMD` (iolib.wire, MAV_CMD_USER_2), param1 =
-1 wind (param2..4 = N, E, D m/s, param5 = gust std m/s) or 2 fault (param2 = FAULT_IDS key,
-param3 = value) or 3 failure (param2 = FAILURE_UNIT, param3 = FAILURE_TYPE, param4 = instance, 0 = all;
+1 wind (param2..4 = N, E, D m/s, param5 = gust std m/s), 2 fault (param2 = FAULT_IDS key,
+param3 = value), 3 failure (param2 = FAILURE_UNIT, param3 = FAILURE_TYPE, param4 = instance, 0 = all;
 sim/faults.py: ACCEPTED, DENIED for an instance that does not exist, UNSUPPORTED for a pair not
-modelled); acked at once.
+modelled) or 4 pose (param2..4 = roll, pitch, yaw deg: the vehicle held still in that attitude
+from the next physics step; param2 NaN lets it go); acked at once.
 
 Time control (PX4 has none; CI users miss it most): COMMAND_LONG `SIM_CONTROL_CMD`
 (iolib.wire, MAV_CMD_USER_1) on this link, relayed by the fcu from its clients:
@@ -21,7 +22,7 @@ Time control (PX4 has none; CI users miss it most): COMMAND_LONG `SIM_CONTROL_CM
 Snapshots: COMMAND_LONG `SNAPSHOT_CMD` (iolib.wire), sent by the fcu, which does its own
 part once the sim has acked (fcu/mavlink/snapshots.py). At the cycle boundary where it
 arrives: param1 = SNAPSHOT_SAVE writes the sim's part for slot param2 (a part file in the
-state directory, which the fcu merges into the slot's snapshot file), SNAPSHOT_LOAD puts the
+snapshot directory, which the fcu merges into the slot's snapshot file), SNAPSHOT_LOAD puts the
 plant into the state of slot param2's file, SNAPSHOT_RESET into the state it had at start.
 A load or reset leaves the sim paused there, cuts its step log back to that time and sends
 the truth; a refusal (another airframe, a damaged file) is answered DENIED with the reason as
@@ -37,12 +38,11 @@ import math
 from pymavlink.dialects.v20 import common as mavlink
 
 from fcuemu.iolib import snapshot as snap
-from fcuemu.iolib.wire import (DISTURB_FAILURE, DISTURB_FAULT, DISTURB_WIND, FAULT_IDS, SIM_CONTROL_CMD,
-                               SIM_DISTURB_CMD, SIM_PAUSE, SIM_RUN, SIM_STEP, SNAPSHOT_CMD, SNAPSHOT_LOAD,
-                               SNAPSHOT_RESET, SNAPSHOT_SAVE)
+from fcuemu.iolib.wire import (DISTURB_FAILURE, DISTURB_FAULT, DISTURB_POSE, DISTURB_WIND, FAULT_IDS,
+                               SIM_CONTROL_CMD, SIM_DISTURB_CMD, SIM_PAUSE, SIM_RUN, SIM_STEP, SNAPSHOT_CMD,
+                               SNAPSHOT_LOAD, SNAPSHOT_RESET, SNAPSHOT_SAVE)
 
 from . import snapshot as sim_snapshot
-
 from .faults import FailureError
 
 
@@ -50,7 +50,7 @@ class SimCommands:
     """The command handlers of SimLink (link.py), which mixes them in.
 
     They act on the link's plant and its time-control state (`speed`, `paused`, `steps_left`,
-    `pending_ack`, `k`, `state_dir`, `start_state`, `log`) and answer through its `_send_msg`,
+    `pending_ack`, `k`, `snapshot_dir`, `start_state`, `log`) and answer through its `_send_msg`,
     `_truth_msg` and `_restart_pacing`.
     """
 
@@ -73,6 +73,14 @@ class SimCommands:
                 self.plant.set_failure(unit, instance, ftype)
             except FailureError as e:
                 return mavlink.MAV_RESULT_UNSUPPORTED if e.unsupported else mavlink.MAV_RESULT_DENIED
+        if kind == DISTURB_POSE:
+            if math.isnan(m.param2):
+                self.plant.hold_pose(None)
+                return mavlink.MAV_RESULT_ACCEPTED
+            angles = (m.param2, m.param3, 0.0 if math.isnan(m.param4) else m.param4)
+            if not all(math.isfinite(a) and abs(a) <= 720.0 for a in angles):
+                return mavlink.MAV_RESULT_DENIED
+            self.plant.hold_pose(tuple(math.radians(a) for a in angles))
             return mavlink.MAV_RESULT_ACCEPTED
         return mavlink.MAV_RESULT_DENIED
 
@@ -88,13 +96,13 @@ class SimCommands:
                 return mavlink.MAV_RESULT_ACCEPTED
             if action not in (SNAPSHOT_SAVE, SNAPSHOT_LOAD):
                 return mavlink.MAV_RESULT_DENIED
-            if self.state_dir is None:
-                raise snap.SnapshotError("no state directory (--state-dir)")
+            if self.snapshot_dir is None:
+                raise snap.SnapshotError("no snapshot directory (--snapshot-dir)")
             if action == SNAPSHOT_SAVE:
-                snap.write(snap.part_path(self.state_dir, slot, sim_snapshot.PART), sim_snapshot.meta(self.plant),
+                snap.write(snap.part_path(self.snapshot_dir, slot, sim_snapshot.PART), sim_snapshot.meta(self.plant),
                            {sim_snapshot.PART: sim_snapshot.capture(self.plant, self.k)}, durable=False)
                 return mavlink.MAV_RESULT_ACCEPTED
-            path = snap.slot_path(self.state_dir, slot)
+            path = snap.slot_path(self.snapshot_dir, slot)
             meta, parts = snap.read(path)
             sim_snapshot.check(meta, self.plant, path)
             if sim_snapshot.PART not in parts:

@@ -10,6 +10,7 @@ real-time factor, and the fcu's per-task execution profile with overruns.
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import sys
 import time
@@ -37,11 +38,16 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="LAT,LON,ALT_AMSL_M")
     p.add_argument("--seed", type=at.int_range(0, 2**63 - 1), default=0)
     p.add_argument("--log-dir", default=None, help="write fcu.tlog, fcu_steps.bin, sim_states.bin here")
-    p.add_argument("--state-dir", default=None, metavar="DIR",
-                   help="snapshot slots (gcs snapshot, COMMAND 31013); default: private, per system id")
     p.add_argument("--duration", type=at.positive, default=None, help="vehicle seconds, then stop with a summary")
     p.add_argument("--scenario", default=None, help="fly a built-in scenario (hover, step-z, ...) or a TOML file")
-    p.add_argument("--params", default=None, metavar="FILE", help="persistent parameter file")
+    p.add_argument("--params", default=None, metavar="FILE", help="persistent parameter file (default: the state folder's)")
+    p.add_argument("--state-dir", default=None, metavar="DIR",
+                   help="the vehicle's state folder: parameters, ULog flight logs, the FTP root, kept across runs "
+                        "as PX4 SITL's rootfs (default ~/.local/state/fcuemu/instance-N; 'none': nothing kept; "
+                        "a --scenario run keeps nothing unless given)")
+    p.add_argument("--clean", action="store_true", help="start as a new vehicle: remove the state folder first")
+    p.add_argument("--snapshot-dir", default=None, metavar="DIR",
+                   help="snapshot slots (gcs snapshot, COMMAND 31013); default: private, per system id")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="set a parameter at start")
     p.add_argument("--mavlink", action="append", default=[], metavar="URL", help="extra fcu MAVLink endpoint")
     p.add_argument("--realtime", action="store_true", help="free-running physics and a real-time fcu loop")
@@ -79,13 +85,23 @@ def spec_from_args(args) -> VehicleSpec:
         raise at.InputError(str(e)) from None
     if args.slow_start:
         params.setdefault("COM_FAST_START", 0)
-    if args.state_dir:
-        from fcuemu.iolib.snapshot import SnapshotError, ensure_state_dir
+    state_dir = args.state_dir
+    if state_dir is None and not args.scenario:
+        from fcuemu.fcu.storage import default_state_dir
+
+        state_dir = default_state_dir("{instance}")
+    if state_dir == "none":
+        state_dir = None
+    elif state_dir and os.path.exists(state_dir.replace("{instance}", "0")) and \
+            not os.path.isdir(state_dir.replace("{instance}", "0")):
+        raise at.InputError(f"--state-dir {state_dir}: not a directory")
+    if args.snapshot_dir:
+        from fcuemu.iolib.snapshot import SnapshotError, ensure_snapshot_dir
 
         try:
-            ensure_state_dir(args.state_dir)
+            ensure_snapshot_dir(args.snapshot_dir)
         except (SnapshotError, OSError) as e:
-            raise at.InputError(f"--state-dir {args.state_dir}: {e}") from None
+            raise at.InputError(f"--snapshot-dir {args.snapshot_dir}: {e}") from None
     return VehicleSpec(airframe=args.airframe, instance=args.instance, seed=args.seed, speed=args.speed,
                        link=args.link, baud=args.baud, home=args.home, log_dir=args.log_dir, duration_s=args.duration,
                        params_file=args.params, param_set=params, mavlink=list(args.mavlink),
@@ -93,7 +109,7 @@ def spec_from_args(args) -> VehicleSpec:
                        gust_std_m_s=args.gust_std, truth=args.truth, peer_timeout_s=args.peer_timeout,
                        gps_fix_delay_s=8.0 if args.slow_start else 0.0, gcs_link_spec=args.gcs_link,
                        api_link_spec=args.api_link, gcs_serial_baud=args.gcs_serial, signing_key=args.signing_key,
-                       state_dir=args.state_dir)
+                       state_dir=state_dir, clean_state=args.clean, snapshot_dir=args.snapshot_dir)
 
 
 def print_connect_info(v) -> None:
@@ -115,6 +131,11 @@ def print_connect_info(v) -> None:
         if name.startswith("extra"):
             print(f"  extra:   {link['url']}")
     print(f"  sim:     {v.sim_ready['hil']}", flush=True)
+    if v.spec.state_dir:
+        from .vehicle_spec import state_dir_of
+
+        print(f"  state:   {state_dir_of(v.spec, i)}   (parameters, flight logs; --clean for a new vehicle)",
+              flush=True)
 
 
 def print_summary(group: ProcessGroup, wall_s: float) -> None:

@@ -21,7 +21,7 @@ Snapshots: `snapshot(path)` saves the complete state of both processes at the cu
 (paused) step into one file, `restore(path)` continues from such a file (this vehicle's or
 another's of the same airframe, or a MilVehicle's), `reset()` goes back to the state just
 after start; all three over COMMAND_LONG SNAPSHOT_CMD (iolib.wire), in the vehicle's own
-state directory (a private one per SimVehicle). The step logs are cut back to the restored
+snapshot directory (a private one per SimVehicle). The step logs are cut back to the restored
 time, so they hold the history of the vehicle as it now stands.
 """
 
@@ -100,9 +100,9 @@ class SimVehicle:
         self.paused = start_paused
         self.sysid = None
         self._texts: list = []
-        self._own_state_dir = None
-        if self.spec.state_dir is None:  # a private state directory, gone with the vehicle
-            self.spec.state_dir = self._own_state_dir = tempfile.mkdtemp(prefix="fcuemu-state-")
+        self._own_snapshot_dir = None
+        if self.spec.snapshot_dir is None:  # a private snapshot directory, gone with the vehicle
+            self.spec.snapshot_dir = self._own_snapshot_dir = tempfile.mkdtemp(prefix="fcuemu-state-")
 
     # -- life cycle -----------------------------------------------------------------
     def __enter__(self) -> "SimVehicle":
@@ -136,8 +136,8 @@ class SimVehicle:
             self.conn.close()
             self.conn = None
         self.group.stop()
-        if self._own_state_dir is not None:
-            shutil.rmtree(self._own_state_dir, ignore_errors=True)
+        if self._own_snapshot_dir is not None:
+            shutil.rmtree(self._own_snapshot_dir, ignore_errors=True)
 
     def check_alive(self) -> None:
         failure = self.group.poll_failure()
@@ -311,12 +311,12 @@ class SimVehicle:
         return self._last_ack.result_param2 * 1000
 
     def snapshot(self, path: str | None = None, slot: int = 0) -> str:
-        """Save the complete state now into slot `slot` of the vehicle's state directory; with
+        """Save the complete state now into slot `slot` of the vehicle's snapshot directory; with
         `path`, also to that file. Returns the file's path."""
         t_us = self._snapshot_cmd(SNAPSHOT_SAVE, slot)
         if self.paused:
             self.time_us = t_us
-        src = snap.slot_path(self.spec.state_dir, slot)
+        src = snap.slot_path(self.spec.snapshot_dir, slot)
         if path is None:
             return src
         with open(src, "rb") as f:
@@ -334,7 +334,7 @@ class SimVehicle:
             meta, parts = snap.read(source)
             snap.check_airframe(meta, self._airframe_name(), source)
             slot = RESTORE_SLOT
-            snap.write(snap.slot_path(self.spec.state_dir, slot), meta, parts, durable=False)
+            snap.write(snap.slot_path(self.spec.snapshot_dir, slot), meta, parts, durable=False)
         self.time_us = self._snapshot_cmd(SNAPSHOT_LOAD, slot)
         self.paused = True
         return self.time_s

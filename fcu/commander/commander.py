@@ -53,6 +53,7 @@ class Commander:
         self.geofence = GeofenceMonitor(ctx.fence if ctx.fence is not None else FenceStore(), self.params, ctx.frame)
         self._fence_version = self.geofence.fence.version
         self.health = 0
+        self.calibrating = False  # a sensor calibration runs (set by the calibration service): arming refused
         self._announced_ready = False
         self._publish(0)
 

@@ -72,6 +72,7 @@ class Estimator:
         self._v_mag = Validator("magnetometer", MAG_TIMEOUT_S, MAG_STUCK_N, MAG_JUMP_GAUSS, (0.05, 1.5))
         self._v_baro = Validator("barometer", BARO_TIMEOUT_S, BARO_STUCK_N, BARO_JUMP_M)
         self._t_clock_us: int | None = None
+        self._realign = False
         self._reset()
 
     def set_config(self, config: EstimatorConfig) -> None:
@@ -79,6 +80,11 @@ class Estimator:
         self.config = config
         self._att.configure(config)
         self._pos.configure(config)
+
+    def realign_attitude(self) -> None:
+        """Start the attitude over from the next sample, as at boot (the vehicle at rest after a sensor
+        calibration: the calibration changed what the sensors read)."""
+        self._realign = True
 
     def _reset(self) -> None:
         self._att.reset()
@@ -130,6 +136,10 @@ class Estimator:
             self.bad_imu_samples += 1
             return self.estimate
         self._t_us = t
+        if self._realign and t_prev is not None:
+            self._realign = False
+            att.reset()
+            att.init(s.accel_frd_m_s2, s.mag_frd_gauss)
         if t_prev is None:  # first sample: fast start
             mag = s.mag_frd_gauss if fu & MAG_BITS else None
             att.init(s.accel_frd_m_s2, mag)

@@ -2,8 +2,8 @@
 
     param1 = SNAPSHOT_SAVE (0), SNAPSHOT_LOAD (1) or SNAPSHOT_RESET (2); param2 = slot number.
 
-A slot is the file `slot-N.fcuemu-snapshot` in the vehicle's state directory (`--state-dir`,
-shared with the sim; default iolib.snapshot.default_state_dir(sysid)). The fcu checks what it
+A slot is the file `slot-N.fcuemu-snapshot` in the vehicle's snapshot directory (`--snapshot-dir`,
+shared with the sim; default iolib.snapshot.default_snapshot_dir(sysid)). The fcu checks what it
 can first (lockstep, a known action, for a load: the file's format, version, integrity and
 parts, and that its own part unpickles), then relays the command to the sim, which acts at
 its next cycle boundary. On the sim's ACCEPTED the fcu does its own part:
@@ -37,13 +37,13 @@ _NAMES = {SNAPSHOT_SAVE: "save", SNAPSHOT_LOAD: "load", SNAPSHOT_RESET: "reset"}
 
 
 class SnapshotService:
-    def __init__(self, fw, sched, vehicle, *, forward_to_sim, state_dir: str | None, lockstep: bool,
+    def __init__(self, fw, sched, vehicle, *, forward_to_sim, snapshot_dir: str | None, lockstep: bool,
                  on_restored):
         self.fw = fw
         self.sched = sched
         self.vehicle = vehicle
         self.forward_to_sim = forward_to_sim
-        self.state_dir = state_dir
+        self.snapshot_dir = snapshot_dir
         self.lockstep = lockstep
         self.on_restored = on_restored  # (vehicle time us) -> None: the shell follows the core
         self.start = fcu_snapshot.capture(fw, sched)  # what a reset goes back to
@@ -64,10 +64,10 @@ class SnapshotService:
         try:
             if action == SNAPSHOT_RESET:
                 loaded = fcu_snapshot.load(self.start, self.fw, "the start state")
-            elif self.state_dir is None:
-                raise snap.SnapshotError("no state directory (--state-dir)")
+            elif self.snapshot_dir is None:
+                raise snap.SnapshotError("no snapshot directory (--snapshot-dir)")
             elif action == SNAPSHOT_LOAD:
-                path = snap.slot_path(self.state_dir, slot)
+                path = snap.slot_path(self.snapshot_dir, slot)
                 meta, parts = snap.read(path)
                 if fcu_snapshot.PART not in parts or "sim" not in parts:
                     raise snap.SnapshotError(f"{path}: lacks the sim or the fcu part")
@@ -100,7 +100,7 @@ class SnapshotService:
         self._finish(ep, src, CommandResult(ACCEPTED), t_ms)
 
     def _save(self, slot: int) -> str:
-        part_file = snap.part_path(self.state_dir, slot, "sim")
+        part_file = snap.part_path(self.snapshot_dir, slot, "sim")
         try:
             meta, parts = snap.read(part_file)
         finally:
@@ -109,7 +109,7 @@ class SnapshotService:
             except OSError:
                 pass
         parts[fcu_snapshot.PART] = fcu_snapshot.capture(self.fw, self.sched)
-        path = snap.slot_path(self.state_dir, slot)
+        path = snap.slot_path(self.snapshot_dir, slot)
         snap.write(path, meta, parts)
         return f"snapshot slot {slot} saved at t = {meta['time_us'] / 1e6:.3f} s"
 

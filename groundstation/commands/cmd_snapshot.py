@@ -1,8 +1,8 @@
 """`gcs snapshot save|load|reset`: the complete state of a lockstep fcuemu vehicle, saved and restored.
 
 Over MAVLink (COMMAND_LONG SNAPSHOT_CMD, iolib.wire) the vehicle keeps snapshots in numbered
-slots of its state directory; any client can save and load slots. A FILE needs that directory
-on this machine (the vehicle's default, iolib.snapshot.default_state_dir(sysid), or --state-dir):
+slots of its snapshot directory; any client can save and load slots. A FILE needs that directory
+on this machine (the vehicle's default, iolib.snapshot.default_snapshot_dir(sysid), or --snapshot-dir):
 `save FILE` copies the slot there, `load FILE` checks the file (format, version, integrity) and
 copies it into a slot first. A refusal (another airframe, a damaged file) is one line, exit 1,
 and the vehicle is unchanged.
@@ -20,11 +20,11 @@ from ..session import EXIT_FILE, GcsError, Session, _expect_ok
 LOAD_SLOT = 999_998  # where `load FILE` puts the file
 
 
-def _state_dir(s: Session, a) -> str:
-    d = a.state_dir or snap.default_state_dir(s.sysid)
+def _snapshot_dir(s: Session, a) -> str:
+    d = a.snapshot_dir or snap.default_snapshot_dir(s.sysid)
     if not os.path.isdir(d):
-        raise GcsError(EXIT_FILE, f"the vehicle's state directory {d} is not on this machine "
-                                  "(give --state-dir, or use slots only: --slot N without FILE)")
+        raise GcsError(EXIT_FILE, f"the vehicle's snapshot directory {d} is not on this machine "
+                                  "(give --snapshot-dir, or use slots only: --slot N without FILE)")
     return d
 
 
@@ -38,7 +38,7 @@ def cmd_snapshot_save(s: Session, a) -> dict:
     t = _do(s, SNAPSHOT_SAVE, a.slot, "snapshot save")
     doc = {"slot": a.slot, "time_s": t}
     if a.file:
-        src = snap.slot_path(_state_dir(s, a), a.slot)
+        src = snap.slot_path(_snapshot_dir(s, a), a.slot)
         try:
             meta, parts = snap.read(src)
             snap.write(a.file, meta, parts)
@@ -57,7 +57,7 @@ def cmd_snapshot_load(s: Session, a) -> dict:
         except snap.SnapshotError as e:
             raise GcsError(EXIT_FILE, str(e)) from None
         slot = LOAD_SLOT if a.slot is None else a.slot
-        snap.write(snap.slot_path(_state_dir(s, a), slot), meta, parts, durable=False)
+        snap.write(snap.slot_path(_snapshot_dir(s, a), slot), meta, parts, durable=False)
     elif slot is None:
         raise GcsError(EXIT_FILE, "snapshot load: give FILE or --slot N")
     t = _do(s, SNAPSHOT_LOAD, slot, "snapshot load")

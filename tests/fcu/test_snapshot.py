@@ -42,7 +42,7 @@ def flying_process(tmp_path_factory):
     args = p.parse_args(["--hil", f"udpout:127.0.0.1:{sink.getsockname()[1]}", "--no-api-link", "--no-gcs-link",
                          "--mavlink", "udpin:127.0.0.1:0", "--mavlink", "udpin:127.0.0.1:0;loss=0.1,latency=20ms",
                          "--defaults", str(defaults), "--params", str(tmp / "params.json"),
-                         "--log-dir", str(tmp / "logs"), "--state-dir", str(tmp / "state"), "--seed", "4"])
+                         "--log-dir", str(tmp / "logs"), "--snapshot-dir", str(tmp / "state"), "--seed", "4"])
     proc = FcuProcess(args)
     # The core's mutable objects as the process was built (kept alive: their ids stay theirs).
     built = [obj for _, obj in _walk_state(fcu_snapshot.anchors(proc.fw)) if _mutable(obj)]

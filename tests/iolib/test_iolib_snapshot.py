@@ -118,11 +118,11 @@ def test_the_unpickler_builds_only_vehicle_state(value):
         snap.restore(data, {})
 
 
-def test_state_directory_is_private(tmp_path):
-    d = snap.ensure_state_dir(str(tmp_path / "state"))
+def test_snapshot_directory_is_private(tmp_path):
+    d = snap.ensure_snapshot_dir(str(tmp_path / "state"))
     assert stat.S_IMODE(os.stat(d).st_mode) & 0o077 == 0
     os.chmod(d, 0o777)
     with pytest.raises(snap.SnapshotError, match="others can write"):
-        snap.ensure_state_dir(d)
+        snap.ensure_snapshot_dir(d)
     assert snap.slot_path(d, 3).endswith("slot-3.fcuemu-snapshot")
     assert snap.part_path(d, 3, "sim") == snap.slot_path(d, 3) + ".sim-part"

@@ -107,7 +107,7 @@ def test_reset_and_bad_files_leave_the_vehicle_as_it_was(tmp_path):
             with pytest.raises(snap.SnapshotError, match=words):  # checked by the client first
                 v.restore(str(path))
             # The same file straight into a slot: the vehicle itself refuses it, in one line.
-            snap_dir = v.spec.state_dir
+            snap_dir = v.spec.snapshot_dir
             (tmp_path / "x").write_bytes(data)
             os.replace(tmp_path / "x", snap.slot_path(snap_dir, 7))
             with pytest.raises(VehicleError) as e:
@@ -116,7 +116,7 @@ def test_reset_and_bad_files_leave_the_vehicle_as_it_was(tmp_path):
             assert v.truth() == truth and v.request("SYSTEM_TIME").time_boot_ms == 4000 - 4, what
         # A snapshot whose airframe has the right name but other values: only the sim can tell.
         forged = snap.pack({**meta, "airframe_digest": "0" * 16}, parts)
-        open(snap.slot_path(v.spec.state_dir, 8), "wb").write(forged)
+        open(snap.slot_path(v.spec.snapshot_dir, 8), "wb").write(forged)
         with pytest.raises(VehicleError, match="the airframe file changed"):
             v.restore(8)
         assert v.truth() == truth

@@ -24,7 +24,7 @@ GOALS = {
 }
 
 
-BENCHES = ("lockstep_udp", "lockstep_pty", "mil", "micro", "realtime", "mavsdk", "mission", "start")
+BENCHES = ("lockstep_udp", "lockstep_pty", "mil", "micro", "realtime", "mavsdk", "mission", "start", "services")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -131,6 +131,21 @@ def run(args) -> int:
         rep("mission_upload_100_s", lambda: clients.mission_upload(100), "upload_s")
     if "start" in wanted:
         rep("first_heartbeat_s", clients.first_heartbeat, "first_heartbeat_s")
+    if "services" in wanted:
+        from . import services
+
+        rep("log_download_udp_kB_s", lambda: services.log_download_udp(30.0), "log_kB_s",
+            lambda r: f"a {r['log_kB']:.0f} kB ULog (30 s armed) over the API link (UDP), vehicle at speed 1; "
+                      f"FTP burst read of the same file {r['ftp_kB_s']:.0f} kB/s; core tasks over budget in "
+                      f"{r['core_overrun_pct_download']:.1f} % of their runs during the download, "
+                      f"{r['core_overrun_pct_idle']:.1f} % as long again without (`top` over the shell); "
+                      f"transfers task p99 "
+                      f"{r['transfers_p99_us']:.0f} us, max {r['transfers_max_us']:.0f} us; ulog task mean "
+                      f"{r['ulog_mean_us']:.0f} us")
+        rep("log_download_57600_kB_s", lambda: services.log_download_radio(8.0, 57600), "log_kB_s",
+            lambda r: f"a {r['log_kB']:.0f} kB ULog over the API link behind an emulated 57600 baud radio "
+                      f"({r['line_kB_s']:.2f} kB/s line, telemetry streams sharing it), speed 1; core-task "
+                      f"overruns {r['core_overruns']} of {r['core_runs']} runs")
     write(args.out, results, notes, args, time.monotonic() - t0)
     print(f"wrote {args.out}")
     return 0
