@@ -7,7 +7,7 @@ the process are the bytes that fly in-process. The tasks talk through the bus
 
 - `bus`: the latest topics, read-only from outside (telemetry, logs, tests);
 - the input methods (`on_sensor`, `on_gps`, `on_battery`, `on_truth`, `set_manual`,
-  `put_offboard`), which the links call between ticks;
+  `put_offboard`, `put_follow_target`), which the links call between ticks;
 - `commander`: every request (arm, modes, takeoff, land, home, failsafes) with its result;
 - `params`, `mission` (the stored mission), `frame` (lat/lon <-> the estimate's NED),
   `cruise` (DO_CHANGE_SPEED), and `take_events()` (what to tell the ground).
@@ -28,12 +28,13 @@ from .control.chain import ControlChain
 from .control.mixer import AllocationError
 from .estimator import Estimator, EstimatorConfig
 from .estimator.geo import LocalFrame
+from .mission import feasibility
 from .mission.store import MissionStore
 from .modes.context import CruiseSpeed, ModeContext
 from .tasks import CONTROL_HZ, SLOW_HZ
 from .topics import (BARO_BITS, IDLE_OUTPUTS, MAG_BITS, NAN, ActuatorOutputs, AttitudeSetpoint, Bus, ControlMode,
-                     OffboardSetpoint, RatesSetpoint, SensorTimes, StatusEvent, TakeoffStatus, TorqueThrustSetpoint,
-                     TrajectorySetpoint)
+                     FollowTargetSample, OffboardSetpoint, RatesSetpoint, SensorTimes, StatusEvent, TakeoffStatus,
+                     TorqueThrustSetpoint, TrajectorySetpoint)
 
 CHECKS_EVERY = 10  # of the slow ticks: pre-arm checks at 5 Hz
 _ZERO3 = (0.0, 0.0, 0.0)
@@ -57,7 +58,7 @@ class Firmware:
         self._battery_pending = None
         self.estimator = Estimator(EstimatorConfig.from_params(params))
         self.battery_est = BatteryEstimator(params)
-        self.mission = MissionStore()
+        self.mission = MissionStore(check=self._mission_check)
         self.frame = LocalFrame()
         self.cruise = CruiseSpeed(params)
         self.commander = Commander(ModeContext(self.bus, params, self.mission, self.frame, self.cruise, self.event))
@@ -65,6 +66,11 @@ class Firmware:
         self._params_version = params.version
         self._slow_ticks = 0
         self._last_slow_us = None
+
+    def _mission_check(self, items) -> None:
+        """A mission's feasibility against the current home (fcu/mission/feasibility.py)."""
+        home = self.bus.home
+        feasibility.check(items, home.alt_amsl_m if home.valid else None)
 
     def tasks(self) -> dict:
         """The core's task functions by their name in the task table (fcu/tasks.py)."""
@@ -104,6 +110,11 @@ class Firmware:
     def put_offboard(self, setpoint) -> None:
         """An external setpoint (TrajectorySetpoint, AttitudeSetpoint or RatesSetpoint), now."""
         self.bus.offboard_setpoint = OffboardSetpoint(self.time_us, self.bus.offboard_setpoint.count + 1, setpoint)
+
+    def put_follow_target(self, lat_deg: float, lon_deg: float, alt_amsl_m: float, vel_ned_m_s) -> None:
+        """A FOLLOW_TARGET report of the target's position (NED velocity, NaN where unknown), now."""
+        self.bus.follow_target = FollowTargetSample(self.time_us, self.bus.follow_target.count + 1, lat_deg, lon_deg,
+                                                    alt_amsl_m, tuple(vel_ned_m_s))
 
     def event(self, severity: int, text: str) -> None:
         self.events.append(StatusEvent(self.time_us, severity, text))

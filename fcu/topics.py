@@ -85,6 +85,22 @@ class ManualControl:
 
 
 @dataclass(frozen=True, slots=True)
+class FollowTargetSample:
+    """The latest FOLLOW_TARGET position report of the target (MAVSDK follow_me, a GCS's own GPS), as received.
+
+    `time_us` is the vehicle time it arrived (as PX4 stamps it on reception); `count` counts the
+    reports, so a consumer sees every new one. Velocity is NED; NaN where the target did not say.
+    """
+
+    time_us: int = -1
+    count: int = 0
+    lat_deg: float = NAN
+    lon_deg: float = NAN
+    alt_amsl_m: float = NAN
+    vel_ned_m_s: Vec3 = (NAN, NAN, NAN)
+
+
+@dataclass(frozen=True, slots=True)
 class OffboardSetpoint:
     """The latest external setpoint (a TrajectorySetpoint, or an attitude / rates setpoint) and when it came."""
 
@@ -229,6 +245,22 @@ class TorqueThrustSetpoint:
 
 
 @dataclass(frozen=True, slots=True)
+class OrbitStatus:
+    """PX4 orbit_status: the orbit being flown (ORBIT_EXECUTION_STATUS), published by the orbit mode each tick.
+
+    `radius_m` is signed as MAVLink's: positive clockwise (seen from above), negative counter-clockwise.
+    The centre is global; `alt_amsl_m` is the altitude the orbit is flown at.
+    """
+
+    time_us: int = -1
+    radius_m: float = 0.0
+    lat_deg: float = NAN
+    lon_deg: float = NAN
+    alt_amsl_m: float = NAN
+    yaw_behaviour: int = 0
+
+
+@dataclass(frozen=True, slots=True)
 class ControlMode:
     """PX4 vehicle_control_mode, the part a multicopter needs: whether this tick's setpoint goes
     through the position controller (else the mode gave an attitude or rates setpoint)."""
@@ -276,9 +308,10 @@ IDLE_OUTPUTS = ActuatorOutputs(0, (0.0, 0.0, 0.0, 0.0), False)
 class Bus:
     """The latest instance of every topic (PX4's uORB, one instance each): tasks read and publish here."""
 
-    __slots__ = ("sensor", "sensor_times", "gps", "truth", "manual_control", "offboard_setpoint", "estimate",
-                 "estimator_status", "battery", "home", "vehicle_status", "control_mode",
-                 "trajectory_setpoint", "attitude_setpoint", "takeoff_status", "torque_setpoint", "rates_setpoint", "actuator_outputs")
+    __slots__ = ("sensor", "sensor_times", "gps", "truth", "manual_control", "offboard_setpoint", "follow_target",
+                 "estimate", "estimator_status", "battery", "home", "vehicle_status", "control_mode",
+                 "trajectory_setpoint", "attitude_setpoint", "takeoff_status", "torque_setpoint", "rates_setpoint",
+                 "actuator_outputs", "orbit_status")
 
     def __init__(self):
         self.sensor: SensorSample | None = None
@@ -287,6 +320,7 @@ class Bus:
         self.truth = None  # HIL_STATE_QUATERNION (debug only: --truth, and logs)
         self.manual_control = ManualControl(-1, 0.0, 0.0, 0.5, 0.0)
         self.offboard_setpoint = OffboardSetpoint()
+        self.follow_target = FollowTargetSample()  # FOLLOW_TARGET reports (the follow-target mode reads them)
         self.estimate = Estimate()
         self.estimator_status = None  # EstimatorStatus (fcu/estimator/estimator.py)
         self.battery = BatteryState()
@@ -299,3 +333,4 @@ class Bus:
         self.torque_setpoint = TorqueThrustSetpoint()
         self.rates_setpoint: RatesSetpoint | None = None  # what the attitude law asks of the rate loop
         self.actuator_outputs = IDLE_OUTPUTS
+        self.orbit_status = OrbitStatus()  # what the orbit mode flies (ORBIT_EXECUTION_STATUS)

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 
-from ..modes import BOOT_MODE, HOLD, LAND, MODES, RTL, TAKEOFF
+from ..modes import BOOT_MODE, HOLD, LAND, MODES, ORBIT, RTL, TAKEOFF
 from ..topics import Home, VehicleStatus
 from . import checks, health
 from .failsafe import DISARM, TERMINATE, Failsafe
@@ -131,8 +131,12 @@ class Commander:
             return f"{name} needs manual control input (MANUAL_CONTROL)"
         if mode.needs_offboard and not self.bus.offboard_setpoint.fresh(t_us, self.params["COM_OF_LOSS_T"]):
             return "OFFBOARD needs a setpoint stream already flowing"
-        if mode.needs_mission and not self.ctx.mission.items:
-            return "no mission uploaded"
+        if mode.needs_mission:
+            if not self.ctx.mission.items:
+                return "no mission uploaded"
+            why = self.ctx.mission.start_refusal(self.landed)
+            if why:
+                return why
         if mode.needs_armed and not self.armed:
             return f"{name} needs the vehicle armed"
         return None
@@ -223,6 +227,22 @@ class Commander:
             if not r.ok:
                 return r
         self.mode.reposition(target_ned, yaw_rad, speed_m_s)
+        return OK
+
+    def orbit(self, t_us: int, request) -> CommandResult:
+        """MAV_CMD_DO_ORBIT: into the orbit mode with `request`, or change the running orbit (PX4's orbit task)."""
+        if not self.armed or self.landed:
+            return rejected("Orbit denied: vehicle not flying")
+        fresh = not self.mode.orbits
+        target = self.modes[ORBIT] if fresh else self.mode
+        why = target.refusal(request, fresh)
+        if why:
+            return denied(why)
+        if fresh:
+            r = self.request_mode(ORBIT, t_us)
+            if not r.ok:
+                return r
+        self.mode.orbit(request, t_us)
         return OK
 
     def set_home_here(self, t_us: int) -> None:

@@ -11,11 +11,14 @@ out as STATUSTEXT.
 
 from __future__ import annotations
 
+import math
+
 from fcuemu.iolib.wire import LINK_CONTROL_CMD
 
 from ..commander.result import OK, CommandResult, UNSUPPORTED, denied, rejected
 from ..commander.failsafe import TERMINATE
 from ..modes import HOLD, MISSION, mode_by_custom
+from ..modes.orbit import OrbitRequest
 from .dialect import mavlink as m
 
 FORCE_MAGIC = 21196
@@ -79,13 +82,32 @@ def cmd_reposition(fw, c, t_us):
     return fw.commander.reposition(t_us, target, yaw, speed)
 
 
+def cmd_orbit(fw, c, t_us):
+    """MAV_CMD_DO_ORBIT as PX4 reads it: param7 is the orbit altitude AMSL whatever the frame; in a
+    COMMAND_INT, x = y = INT32_MAX means "no centre" (NaN), and x = y = 0x7ff80000 (a NaN sent as an
+    integer) is refused."""
+    if c.get_type() == "COMMAND_INT":
+        if c.x == c.y == 0x7FF80000:
+            return denied("Orbit denied: centre x/y invalid (NaN sent as an integer)")
+        lat, lon = (math.nan, math.nan) if c.x == c.y == 2**31 - 1 else (c.x * 1e-7, c.y * 1e-7)
+        alt = c.z
+    else:
+        lat, lon, alt = c.param5, c.param6, c.param7
+    return fw.commander.orbit(t_us, OrbitRequest(c.param1, c.param2, c.param3, lat, lon, alt))
+
+
 def cmd_mission_start(fw, c, t_us):
     if not fw.mission.items:
         return rejected("Mission start denied: no mission uploaded")
     first = 0 if _nan(c.param1) else int(c.param1)
     if 0 < first < len(fw.mission.items):
         fw.mission.set_current(first)
-    return fw.commander.request_mode(MISSION, t_us)
+    r = fw.commander.request_mode(MISSION, t_us)
+    if not r.ok or fw.commander.armed:
+        return r
+    # PX4's MISSION_START also arms (MAVSDK's start_mission only selects the mode).
+    a = fw.commander.request_arm(t_us)
+    return a if a.ok else rejected(f"Mission start denied: {a.reason}")
 
 
 def cmd_change_speed(fw, c, t_us):
@@ -178,6 +200,7 @@ HANDLERS = {
     m.MAV_CMD_NAV_RETURN_TO_LAUNCH: cmd_rtl,
     m.MAV_CMD_DO_SET_MODE: cmd_set_mode,
     m.MAV_CMD_DO_REPOSITION: cmd_reposition,
+    m.MAV_CMD_DO_ORBIT: cmd_orbit,
     m.MAV_CMD_MISSION_START: cmd_mission_start,
     m.MAV_CMD_DO_CHANGE_SPEED: cmd_change_speed,
     m.MAV_CMD_DO_SET_HOME: cmd_set_home,

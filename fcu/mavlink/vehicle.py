@@ -10,6 +10,7 @@ ignored, as a router would.
 
 from __future__ import annotations
 
+import math
 import time
 
 from fcuemu.iolib.wire import SIM_COMMANDS, SIM_CONTROL_CMD, SIM_STEP
@@ -57,6 +58,7 @@ class VehicleInterface:
             "TIMESYNC": self._on_timesync,
             "PING": self._on_ping,
             "MANUAL_CONTROL": self._on_manual,
+            "FOLLOW_TARGET": self._on_follow_target,
             "RADIO_STATUS": self.links.on_radio_status,
             "SETUP_SIGNING": self.links.on_setup_signing,
         }
@@ -154,6 +156,15 @@ class VehicleInterface:
             return
         self.fw.set_manual(ManualControl(self.fw.time_us, msg.x / 1000.0, msg.y / 1000.0,
                                          max(0.0, msg.z / 1000.0), msg.r / 1000.0))
+
+    def _on_follow_target(self, ep, msg) -> None:
+        """FOLLOW_TARGET (MAVSDK follow_me, a GCS's GPS): a target report; one that is no position is dropped
+        (PX4 fuses no position with NaN in it). est_capabilities is not looked at, as by PX4."""
+        if not (-900_000_000 <= msg.lat <= 900_000_000 and -1_800_000_000 <= msg.lon <= 1_800_000_000):
+            return
+        if not math.isfinite(msg.alt):
+            return
+        self.fw.put_follow_target(msg.lat * 1e-7, msg.lon * 1e-7, msg.alt, tuple(msg.vel[:3]))
 
     def on_truth(self, msg) -> None:
         self.telemetry.truth = msg

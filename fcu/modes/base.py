@@ -39,6 +39,7 @@ class Mode:
     idles_on_touchdown = False  # a landing mode: once landed, the motors idle until the auto-disarm
     disarms_when_landed = False  # auto-disarm after COM_DISARM_LAND even without a detected takeoff
     repositions = False  # flies DO_REPOSITION targets
+    orbits = False  # flies DO_ORBIT requests
     then: str | None = None  # the mode to switch to once `completed`
     completed_text = ""  # said when it completes
 

@@ -1,7 +1,8 @@
 """What a flight mode sees and may do: the bus's topics, parameters, the mission, the local frame, events.
 
 A mode gets this narrow context instead of the whole firmware. It reads topics (estimate,
-home, pilot and offboard input, the commander's status), converts between lat/lon/alt and
+home, pilot, offboard and follow-target input, the commander's status), publishes what it
+flies where a message reports it (the orbit), converts between lat/lon/alt and
 the local frame, flies at the cruise speed, reports events, and marks itself completed
 (`Mode.completed`); the commander then switches to the mode's `then`.
 """
@@ -56,6 +57,15 @@ class ModeContext:
     @property
     def offboard(self):
         return self.bus.offboard_setpoint
+
+    @property
+    def follow_target(self):
+        """The latest FOLLOW_TARGET report (topics.FollowTargetSample)."""
+        return self.bus.follow_target
+
+    def publish_orbit_status(self, status) -> None:
+        """The orbit being flown (topics.OrbitStatus), for ORBIT_EXECUTION_STATUS; the navigator task publishes it."""
+        self.bus.orbit_status = status
 
     @property
     def landed(self) -> bool:

@@ -1,4 +1,9 @@
-"""AUTO.TAKEOFF: climb vertically to the takeoff altitude, then switch to Hold (as PX4 does)."""
+"""AUTO.TAKEOFF: climb vertically to the takeoff altitude, then switch to Hold (as PX4 does).
+
+The altitude is MAV_CMD_NAV_TAKEOFF's param7 (AMSL), at least MIS_TAKEOFF_ALT above home (a lower
+one is raised: "Using minimum takeoff altitude"), without one MIS_TAKEOFF_ALT above home; a
+vehicle already higher stays where it is ("Already higher than takeoff altitude").
+"""
 
 from __future__ import annotations
 
@@ -28,10 +33,17 @@ class Takeoff(Mode):
         p = ctx.params
         home_alt = ctx.home.alt_amsl_m
         alt = self.target_alt_amsl_m
+        min_alt = home_alt + p["MIS_TAKEOFF_ALT"]
         if alt is None:
-            alt = home_alt + p["MIS_TAKEOFF_ALT"]
+            alt = min_alt
+        elif alt < min_alt:  # PX4: a commanded altitude below home + MIS_TAKEOFF_ALT is raised to it
+            if alt < min_alt - 0.1:
+                ctx.event(2, f"Using minimum takeoff altitude: {p['MIS_TAKEOFF_ALT']:.2f} m")
+            alt = min_alt
         self.target_alt_amsl_m = None
         z = ctx.ref_alt_amsl_m() - alt
+        if z > e.pos_ned_m[2] + 0.1 and not ctx.landed:
+            ctx.event(2, "Already higher than takeoff altitude")
         self.yaw = e.yaw_rad
         self.target = (e.pos_ned_m[0], e.pos_ned_m[1], min(z, e.pos_ned_m[2]))
         start = (e.pos_ned_m[0], e.pos_ned_m[1], e.pos_ned_m[2])

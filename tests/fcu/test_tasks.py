@@ -1,7 +1,7 @@
 """The task table (fcu/tasks.py) is the truth: each task reads and writes exactly the topics its row names.
 
-A MIL flight (take off, offboard attitude and its failsafe, the pilot's sticks, return and
-land) runs with a bus that records, per task, every topic read and published, with the
+A MIL flight (take off, orbit, follow a target, offboard attitude and its failsafe, the pilot's
+sticks, return and land) runs with a bus that records, per task, every topic read and published, with the
 shell's telemetry (every stream) and step log beside the core tasks; every topic a task
 touches must be in its row, and every topic a row names must have been touched by the flight.
 """
@@ -74,6 +74,18 @@ def _recorded_flight():
     assert v.command(mavlink.MAV_CMD_NAV_TAKEOFF) == 0
     v.run_to(9_000_000)
     assert v.fw.commander.mode.name == "AUTO.LOITER"
+    # An orbit (it publishes what it flies), then following a target's FOLLOW_TARGET reports.
+    assert v.command(mavlink.MAV_CMD_DO_ORBIT, 5.0, 2.0) == 0
+    v.run_to(v.time_us + 2_000_000)
+    assert v.fw.commander.mode.name == "POSCTL.ORBIT"
+    for k in range(10):
+        e = v.fw.bus.estimate
+        lat, lon, alt = v.fw.frame.to_global(e, (e.pos_ned_m[0] + 8.0, e.pos_ned_m[1], 0.0))
+        v.fw.put_follow_target(lat, lon, alt, (0.0, 0.0, 0.0))
+        v.run_to(v.time_us + 200_000)
+        if k == 1:
+            assert v.command(mavlink.MAV_CMD_DO_SET_MODE, 1, 4, 8) == 0
+    assert v.fw.commander.mode.name == "AUTO.FOLLOW_TARGET"
     # Offboard attitude (the navigator hands the position controller nothing).
     for k in range(30):
         v.fw.put_offboard(_attitude(v))

@@ -19,3 +19,4 @@ define("NAV_DLL_ACT", INT32, 0, 0, 6, "", "Action on GCS data link loss (COM_DL_
        values=((0, "Disabled"), (1, "Hold"), (2, "Return"), (3, "Land"), (5, "Terminate"), (6, "Disarm")))
 define("NAV_RCL_ACT", INT32, 2, 1, 6, "", "Action on manual control loss in a manual mode (COM_RC_LOSS_T)",
        values=((1, "Hold"), (2, "Return"), (3, "Land"), (5, "Terminate"), (6, "Disarm")))
+define("MPC_YAWRAUTO_MAX", REAL32, 45.0, 0.0, 360.0, "deg/s", "Maximum yaw rate in auto modes (orbit heading changes)")

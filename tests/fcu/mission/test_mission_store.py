@@ -49,3 +49,32 @@ def test_set_current_bounds():
     assert s.current == 1 and s.state == st.STATE_NOT_STARTED
     with pytest.raises(st.MissionError):
         s.set_current(2)
+
+
+def test_px4_frames_and_commands():
+    s = st.MissionStore()
+    for frame in (st.FRAME_GLOBAL_TERRAIN_ALT, st.FRAME_GLOBAL_TERRAIN_ALT_INT, 1):  # terrain, local: not PX4's
+        with pytest.raises(st.MissionError) as e:
+            s.replace([it(0, 16, frame=frame)])
+        assert e.value.code == st.MISSION_UNSUPPORTED_FRAME
+    s.replace([it(0, 17, p4=90.0), it(1, 177, 2, 0.0, 3.0, x=0, y=0, z=0.0)])  # LOITER_UNLIM, DO_JUMP
+    assert len(s.items) == 2
+
+
+@pytest.mark.parametrize("p1,p2,code", [(5.0, 1.0, st.MISSION_INVALID_PARAM1), (1.0, 1.0, st.MISSION_INVALID_PARAM1),
+                                        (-1.0, 1.0, st.MISSION_INVALID_PARAM1), (0.5, 1.0, st.MISSION_INVALID_PARAM1),
+                                        (0.0, -1.0, st.MISSION_INVALID_PARAM2),
+                                        (0.0, 70000.0, st.MISSION_INVALID_PARAM2),
+                                        (0.0, NAN, st.MISSION_INVALID_PARAM2)])
+def test_a_do_jump_must_go_to_another_item_a_whole_number_of_times(p1, p2, code):
+    s = st.MissionStore()
+    with pytest.raises(st.MissionError) as e:
+        s.replace([it(0, 16), it(1, 177, 2, p1, p2, x=0, y=0, z=0.0), it(2, 16)])
+    assert e.value.code == code
+
+
+def test_a_climb_or_descent_speed_item_is_refused():
+    s = st.MissionStore()
+    with pytest.raises(st.MissionError) as e:
+        s.replace([it(0, 178, 2, 2.0, 3.0, -1.0, 0.0, 0, 0, NAN)])
+    assert e.value.code == st.MISSION_INVALID_PARAM1 and "speed type 2" in str(e.value)

@@ -21,6 +21,7 @@ class Ctx:
         self.params = ParamRegistry()
         self.mission = MissionStore()
         self.events = []
+        self.t_us = 0  # vehicle time the last fly() ended at
         self.ctx = ModeContext(self.bus, self.params, self.mission, LocalFrame(), CruiseSpeed(self.params),
                                lambda sev, text: self.events.append(text))
         self.place((0.0, 0.0, 0.0))
@@ -32,26 +33,31 @@ class Ctx:
         self.bus.estimate = Estimate(time_us=0, q_wxyz=(math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)), yaw_rad=yaw,
                                      pos_ned_m=tuple(pos), vel_ned_m_s=tuple(vel), ref_lat_deg=HOME[0],
                                      ref_lon_deg=HOME[1], ref_alt_amsl_m=HOME[2], attitude_valid=True,
-                                     local_valid=local, global_valid=local)
+                                     local_valid=local, global_valid=local, dist_bottom_m=max(0.0, -pos[2]))
         self.bus.vehicle_status = dataclasses.replace(self.bus.vehicle_status, landed=landed, armed=True)
 
-    def fly(self, mode, seconds, dt=0.02, follow=True):
+    def fly(self, mode, seconds, dt=0.02, follow=True, track=None):
         """Run the mode for `seconds`; with `follow`, the vehicle sits on each position setpoint (a perfect
-        position controller), so a mode's own progress logic runs as in flight."""
+        position controller; an axis commanded by velocity alone moves at that velocity), so a mode's own
+        progress logic runs as in flight. `track(t_s)` is called before each tick (to move a target)."""
         sp = None
-        t = 0
+        t = self.t_us
         for _ in range(int(round(seconds / dt))):
             t += int(dt * 1e6)
+            if track is not None:
+                track(t / 1e6)
             sp = mode.update(t, dt)
             if follow and hasattr(sp, "pos_ned_m"):
                 e = self.bus.estimate
-                pos = tuple(p if p == p else q for p, q in zip(sp.pos_ned_m, e.pos_ned_m))
+                pos = tuple(p if p == p else q + (v * dt if v == v else 0.0)
+                            for p, q, v in zip(sp.pos_ned_m, e.pos_ned_m, sp.vel_ned_m_s))
                 vel = tuple(v if v == v else 0.0 for v in sp.vel_ned_m_s)
-                if sp.pos_ned_m[2] != sp.pos_ned_m[2] and sp.vel_ned_m_s[2] == sp.vel_ned_m_s[2]:
-                    pos = (pos[0], pos[1], pos[2] + sp.vel_ned_m_s[2] * dt)
-                self.bus.estimate = dataclasses.replace(e, pos_ned_m=pos, vel_ned_m_s=vel)
+                yaw = sp.yaw_rad if sp.yaw_rad == sp.yaw_rad else e.yaw_rad
+                self.bus.estimate = dataclasses.replace(e, pos_ned_m=pos, vel_ned_m_s=vel, yaw_rad=yaw,
+                                                        dist_bottom_m=max(0.0, -pos[2]))
             if mode.completed:
                 break
+        self.t_us = t
         return sp
 
 

@@ -14,7 +14,9 @@ def test_custom_modes_decode_as_px4_does():
     for name, cls in MODES.items():
         assert mode_by_custom(custom_mode(cls.main, cls.sub)) is cls
     assert mode_by_custom(custom_mode(4, 0)).name == "AUTO.LOITER"  # AUTO without a sub mode
-    assert mode_by_custom(custom_mode(3, 1)) is None  # POSCTL.ORBIT: not flown here
+    assert mode_by_custom(custom_mode(3, 1)).name == "POSCTL.ORBIT"  # a position sub mode
+    assert mode_by_custom(custom_mode(3, 0)).name == "POSCTL"
+    assert mode_by_custom(custom_mode(3, 2)) is None  # POSCTL.SLOW: not flown here
     assert mode_by_custom(custom_mode(9, 0)) is None
 
 
@@ -24,3 +26,4 @@ def test_behaviour_is_a_mode_attribute_not_a_name():
     assert {n for n, c in MODES.items() if c.disarms_when_landed} == {"AUTO.LAND", "AUTO.RTL"}
     assert {n for n, c in MODES.items() if c.needs_manual} == {"MANUAL", "STABILIZED", "ALTCTL", "POSCTL"}
     assert {n for n, c in MODES.items() if c.then} == {"AUTO.TAKEOFF"}
+    assert {n for n, c in MODES.items() if c.orbits} == {"POSCTL.ORBIT"}

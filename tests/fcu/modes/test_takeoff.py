@@ -36,3 +36,13 @@ def test_a_target_below_the_vehicle_never_descends(ctx):
     m = Takeoff(ctx.ctx)
     m.enter(0)
     assert m.target[2] == -20.0
+
+
+def test_a_commanded_altitude_below_mis_takeoff_alt_is_raised_to_it(ctx):
+    ctx.place((0.0, 0.0, 0.0), landed=True)
+    m = Takeoff(ctx.ctx)
+    m.target_alt_amsl_m = HOME[2] - 30.0  # below home: a takeoff into the ground, as asked
+    m.enter(0)
+    alt = ctx.params["MIS_TAKEOFF_ALT"]
+    assert m.target[2] == pytest.approx(-alt)
+    assert f"Using minimum takeoff altitude: {alt:.2f} m" in ctx.events
