@@ -12,6 +12,7 @@ import sys
 import time
 
 from mavsdk_grpc.mission import MissionItem, MissionPlan
+from mavsdk_grpc.telemetry import FlightMode
 
 from free_port_server import connected_system
 
@@ -67,6 +68,11 @@ async def run() -> None:
             if progress.current == progress.total and await drone.mission.is_mission_finished():
                 break
         print("mission finished", flush=True)
+        # The RETURN_TO_LAUNCH item MAVSDK appended hands over to return mode, as PX4's navigator does.
+        async for mode in drone.telemetry.flight_mode():
+            if mode == FlightMode.RETURN_TO_LAUNCH:
+                break
+        print(f"flight mode {mode}: returning to launch", flush=True)
 
         async for armed in drone.telemetry.armed():
             if not armed:

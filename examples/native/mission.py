@@ -5,8 +5,9 @@
 
 Uploads four waypoints around home (10 m up, 5 m/s), reads the mission back, arms,
 starts it (the vehicle takes off by itself, as PX4 does when a mission starts on the
-ground), prints progress, and waits until the return-to-launch at the end has landed
-and disarmed. Exits 0 on success, 1 on failure.
+ground), prints progress, sees the return-to-launch item at the end hand over to return
+mode (set_return_to_launch_after_mission), and waits until it has landed at home and
+disarmed. Exits 0 on success, 1 on failure.
 """
 
 import asyncio
@@ -19,6 +20,7 @@ from mavsdk.asyncio.plugins.action import ActionAsync
 from mavsdk.asyncio.plugins.mission import MissionAsync
 from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
 from mavsdk.plugins.mission import MissionItem, MissionPlan
+from mavsdk.plugins.telemetry import FlightMode
 
 URL = sys.argv[1] if len(sys.argv) > 1 else "udpin://0.0.0.0:14540"
 ALT_M = 10.0
@@ -78,6 +80,11 @@ async def run() -> None:
             if progress.current == progress.total and await mission.is_mission_finished():
                 break
         print("mission finished", flush=True)
+        # The RETURN_TO_LAUNCH item MAVSDK appended hands over to return mode, as PX4's navigator does.
+        async for mode in telemetry.subscribe_flight_mode():
+            if mode == FlightMode.RETURN_TO_LAUNCH:
+                break
+        print(f"flight mode {mode.name}: returning to launch", flush=True)
 
         async for armed in telemetry.subscribe_armed():
             if not armed:

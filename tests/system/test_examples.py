@@ -8,9 +8,11 @@ time is printed (run with -s, or see the -rA summary).
 
 Speed factors: MAVSDK streams offboard setpoints at 20 Hz and heartbeats at 1 Hz of
 *wall* time, while the vehicle counts COM_OF_LOSS_T (1 s) and COM_DL_LOSS_T in vehicle
-time. The offboard examples therefore run at speed 4 (a setpoint every 0.2 vehicle
-seconds, a 250 ms wall-clock hiccup still tolerated); the others at higher speeds (a
-speed the machine cannot reach just runs as fast as it can, lockstep keeps it exact).
+time. The offboard examples therefore run at speed 4 (a setpoint every 0.2 vehicle seconds, a
+250 ms wall-clock hiccup still tolerated), and so does follow_me (its target walks in wall time,
+a report every 0.25 wall seconds, and the vehicle counts a target lost after 3 vehicle seconds);
+the others at higher speeds (a speed the machine cannot reach just runs as fast as it can,
+lockstep keeps it exact).
 """
 
 from __future__ import annotations
@@ -35,7 +37,13 @@ CASES = {
     "takeoff_and_land": (8.0, 90, ["connect-to-armable", "armed; taking off", "in air at", "takeoff complete",
                                    "landed and disarmed"]),
     "mission": (10.0, 150, ["connect-to-armable", "mission read back intact", "mission progress 1/4",
-                            "mission progress 4/4", "mission finished", "landed and disarmed"]),
+                            "mission progress 4/4", "mission finished", "returning to launch",
+                            "landed and disarmed"]),
+    "orbit": (8.0, 150, ["connect-to-armable", "in air at", "(PX4's POSCTL.ORBIT)", "on the circle",
+                         "deg round clockwise", "left the orbit: HOLD", "landed and disarmed"]),
+    "follow_me": (4.0, 150, ["connect-to-armable", "follow config: 8 m at 180 deg, 10 m high", "FOLLOW_ME",
+                             "target walked 12 m north", "behind the target", "follow me stopped: HOLD",
+                             "landed and disarmed"]),
     "offboard_position": (4.0, 120, ["connect-to-armable", "starting offboard", "reached N 8 E 0",
                                      "reached N 0 E 0", "stopping offboard", "landed and disarmed"]),
     "offboard_velocity": (4.0, 120, ["connect-to-armable", "starting offboard", "10 m north", "turned from",

@@ -2,8 +2,9 @@
 
 Lost items (the vehicle re-requests), duplicated and unrequested items, a restart by a
 new MISSION_COUNT, a timed-out upload, out-of-order download requests, bad items (the
-matching MISSION_ACK error, the stored mission unchanged), fence / rally types, set
-current, a lost final ACK, and messages addressed to another system (ignored).
+matching MISSION_ACK error, the stored mission unchanged), PX4's whole-mission checks
+against home, fence / rally types, set current, a lost final ACK, and messages addressed
+to another system (ignored).
 """
 
 import pathlib
@@ -199,3 +200,45 @@ def test_wrong_target_ids_are_ignored(vehicle_factory):
     assert link.param_read("MIS_TAKEOFF_ALT").param_value != 9.0
     hb = link.expect("HEARTBEAT", cond=lambda h: h.get_srcComponent() == 1)
     assert not hb.base_mode & m.MAV_MODE_FLAG_SAFETY_ARMED
+
+
+def test_px4_mission_checks_refuse_what_cannot_be_flown(vehicle_factory):
+    v = vehicle_factory(speed=1.0)
+    link = Link(v.link_port("extra0"))
+    home = link.expect("HOME_POSITION", 20.0)
+    home_alt = home.altitude / 1000.0
+    good = _items(link, 2)
+    assert link.upload(good).type == m.MAV_MISSION_ACCEPTED
+    wp = link.item(0, LAT, LON, 10.0)
+    rtl = _rtl(link, 1)
+    cases = [
+        ([link.item(0, LAT, LON, 0.0, command=m.MAV_CMD_NAV_TAKEOFF), rtl], m.MAV_MISSION_INVALID_PARAM7,
+         "Takeoff altitude below home altitude"),
+        ([link.item(0, LAT, LON, home_alt - 2.0, command=m.MAV_CMD_NAV_TAKEOFF, frame=m.MAV_FRAME_GLOBAL_INT), rtl],
+         m.MAV_MISSION_INVALID_PARAM7, "Takeoff altitude below home altitude"),
+        ([wp, link.item(1, LAT + 1e-4, LON, -5.0)], m.MAV_MISSION_INVALID_PARAM7, "into the ground"),
+        ([wp, link.item(1, LAT, LON, 10.0, command=m.MAV_CMD_NAV_TAKEOFF)], m.MAV_MISSION_ERROR,
+         "takeoff not first waypoint item"),
+        ([wp, link.item(1, LAT, LON, 10.0, frame=m.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT)], m.MAV_MISSION_UNSUPPORTED_FRAME,
+         "frame 11"),
+        ([wp, link.item(1, 0, 0, 0, command=m.MAV_CMD_DO_JUMP, frame=m.MAV_FRAME_MISSION, p1=7, p2=1)],
+         m.MAV_MISSION_INVALID_PARAM1, "DO_JUMP to item 7"),
+    ]
+    for items, code, why in cases:
+        ack = link.upload(items)
+        assert ack.type == code, f"{why}: MISSION_ACK {ack.type}, expected {code}"
+        link.text(why)
+        assert _same(link.download(), good), f"{why}: the stored mission changed"
+    # A DO_JUMP loop and an RTL item are PX4 missions: accepted.
+    jump = link.item(2, 0, 0, 0, command=m.MAV_CMD_DO_JUMP, frame=m.MAV_FRAME_MISSION, p1=0, p2=3)
+    loop = [wp, link.item(1, LAT + 1e-4, LON, 10.0), jump, _rtl(link, 3)]
+    assert link.upload(loop).type == m.MAV_MISSION_ACCEPTED
+    # A mission that starts with a landing cannot start on the ground (PX4: "starts with landing").
+    assert link.upload([link.item(0, LAT, LON, 0.0, command=m.MAV_CMD_NAV_LAND)]).type == m.MAV_MISSION_ACCEPTED
+    assert link.command(m.MAV_CMD_MISSION_START).result == m.MAV_RESULT_TEMPORARILY_REJECTED
+    link.text("starts with landing")
+
+
+def _rtl(link, seq):
+    return m.MAVLink_mission_item_int_message(link.target, 1, seq, m.MAV_FRAME_MISSION,
+                                              m.MAV_CMD_NAV_RETURN_TO_LAUNCH, 0, 1, 0, 0, 0, 0, 0, 0, 0, 0)
