@@ -2,7 +2,7 @@
 
 The launcher passes FCUEMU_PARENT_PID; we arm PR_SET_PDEATHSIG (Linux) before the
 program starts, and exit at once if the launcher is already gone. PROGRAM is
-`sim`, `fcu` or `vserial`.
+`sim`, `fcu`, `vserial` or `view`.
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ def die_with_parent() -> None:
 def main() -> int:
     die_with_parent()
     if len(sys.argv) < 2:
-        print("usage: python -m fcuemu.tools.child sim|fcu|vserial ARGS...", file=sys.stderr)
+        print("usage: python -m fcuemu.tools.child sim|fcu|vserial|view ARGS...", file=sys.stderr)
         return 2
     program, argv = sys.argv[1], sys.argv[2:]
     if program == "sim":
@@ -38,6 +38,8 @@ def main() -> int:
         from fcuemu.fcu.__main__ import main as entry
     elif program == "vserial":
         from fcuemu.tools.vserial import main as entry
+    elif program == "view":
+        from fcuemu.tools.view.cli import main as entry
     else:
         print(f"tools.child: unknown program {program!r}", file=sys.stderr)
         return 2

@@ -24,6 +24,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "tune": ("fcuemu.tools.tune", "automatic gain tuning on simulated responses"),
     "campaign": ("fcuemu.tools.campaign.cli", "many lockstep runs across cores or a Ray cluster"),
     "bench": ("fcuemu.tools.bench.cli", "measure speed and write BENCHMARKS.md"),
+    "view": ("fcuemu.tools.view.cli", "a flight in 3D with time-synced plots, from a log or live over MAVLink"),
 }
 
 

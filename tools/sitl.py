@@ -52,6 +52,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="the GCS link over a virtual serial port at BAUD (a radio at that rate); prints the device")
     p.add_argument("--signing-key", default=None, metavar="KEY",
                    help="MAVLink 2 signing on from the start: 64 hex digits or a passphrase")
+    p.add_argument("--view", nargs="?", const="window", choices=("window", "web"), default=None,
+                   help="open the 3D viewer (fcuemu view) on this vehicle: a window, or 'web' for a browser")
 
 
 def spec_from_args(args) -> VehicleSpec:
@@ -116,6 +118,15 @@ def print_summary(group: ProcessGroup, wall_s: float) -> None:
 
 def run(args) -> int:
     spec = spec_from_args(args)
+    view_link = None
+    if args.view:
+        from .view import attach
+
+        problem = "a scenario runs without a viewer: view its --log-dir" if args.scenario else attach.check(args.view)
+        if problem:
+            print(f"fcuemu sitl: --view: {problem}", file=sys.stderr)
+            return 2
+        view_link = attach.add_endpoint(spec)
     if args.scenario:
         from .scenario.sitl import fly
 
@@ -135,12 +146,17 @@ def run(args) -> int:
             print(f"fcuemu sitl: {e}", file=sys.stderr)
             return EXIT_CHILD_DIED
         print_connect_info(v)
+        if view_link:
+            attach.start(group, v, view_link, args.view)
         while not stopping:
             name = group.wait_any_exit(0.2)
             if name is None:
                 continue
             child = group.children[name]
             status = child.proc.returncode
+            if name == "view":
+                print(f"fcuemu sitl: the viewer exited (status {status}); the vehicle runs on", file=sys.stderr)
+                continue
             if name == "sim" and status == 0 and spec.duration_s is not None:
                 break  # the duration ran out
             print(f"fcuemu sitl: {name} exited unexpectedly (status {status})", file=sys.stderr)

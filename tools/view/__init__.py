@@ -1,0 +1,1 @@
+"""`fcuemu view`: a flight in 3D with time-synced plots (see README.md)."""
