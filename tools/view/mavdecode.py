@@ -61,8 +61,8 @@ class TelemetryDecoder:
             return
         if msg.get_srcComponent() != AUTOPILOT_COMPID:
             return
-        if self.sysid is None:
-            if mtype != "HEARTBEAT" or msg.autopilot == 8:  # MAV_AUTOPILOT_INVALID: a ground station
+        if self.sysid is None:  # the first autopilot heard (a heartbeat, or telemetry in a log cut short)
+            if mtype not in _HANDLERS or (mtype == "HEARTBEAT" and msg.autopilot == 8):  # 8: not an autopilot
                 return
             self.sysid = msg.get_srcSystem()
         if msg.get_srcSystem() != self.sysid:

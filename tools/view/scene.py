@@ -151,7 +151,7 @@ def build(flight: Flight) -> Scene:
         p = flight.series["pos_ned_m"].values
         world.append(Lines("path", (p[::5] if len(p) > 10 else p,), GREY, 1.0))
     arm = max(math.hypot(r.x_m, r.y_m) for r in flight.rotors)
-    vehicle_scale = float(max(1.0, round(0.04 * span / arm)))
+    vehicle_scale = float(max(1.0, round(0.06 * span / arm)))
     return Scene(body=body_items(flight), world=tuple(world), scale_m=scale, bounds_ned_m=bounds,
                  vehicle_scale=vehicle_scale)
 
@@ -170,11 +170,12 @@ def to_world(item, pos_ned_m, q_wxyz, scale: float = 1.0):
 def instant(flight: Flight, t_s: float, vehicle_scale: float = 1.0) -> tuple:
     """World items of one instant: the vehicle's body at its pose, the setpoint, the path so far."""
     pos, q = flight.pose_at(t_s)
-    items = [to_world(i, pos, q, vehicle_scale) for i in body_items(flight)]
-    sp = flight.value_at("pos_sp_ned_m", t_s)
-    if sp is not None and np.all(np.isfinite(sp)):
-        items.append(Points("setpoint", np.array([sp], dtype=float), MAGENTA, 0.15, ("sp",)))
+    items = []
     trail = flight.series["pos_ned_m"].until(t_s).values
     if len(trail) > 1:
         items.append(Lines("trail", (trail,), BLUE, 2.0))
+    sp = flight.value_at("pos_sp_ned_m", t_s)
+    if sp is not None and np.all(np.isfinite(sp)):
+        items.append(Points("setpoint", np.array([sp], dtype=float), MAGENTA, 0.15, ("sp",)))
+    items += [to_world(i, pos, q, vehicle_scale) for i in body_items(flight)]  # last: drawn on top
     return tuple(items)

@@ -25,33 +25,34 @@ def _enu(p: np.ndarray) -> tuple:
     return p[:, 1], p[:, 0], -p[:, 2]
 
 
-def _draw3d(ax, item) -> None:
+def _draw3d(ax, item, z: int = 1) -> None:
+    """Draw one item; `z` orders what covers what (the vehicle over the scene)."""
     if isinstance(item, scene.Lines):
         for s in item.strips:
             e, n, u = _enu(s)
-            ax.plot(e, n, u, color=_rgb(item.color), lw=0.75 * item.width_px)
+            ax.plot(e, n, u, color=_rgb(item.color), lw=0.75 * item.width_px, zorder=z)
     elif isinstance(item, scene.Points):
         e, n, u = _enu(item.positions)
         if item.radius_m > 0:
-            ax.scatter(e, n, u, color=_rgb(item.color), s=40, depthshade=False)
+            ax.scatter(e, n, u, color=_rgb(item.color), s=40, depthshade=False, zorder=z)
         for i, text in enumerate(item.labels or ()):
             ax.text(e[i], n[i], u[i], " " + text, color=_rgb(item.color), fontsize=8)
     else:
         for o, v, c, text in zip(item.origins, item.vectors, item.colors, item.labels or [None] * len(item.colors)):
             e, n, u = _enu(np.array([o, o + v]))
-            ax.plot(e, n, u, color=_rgb(c), lw=1.5)
+            ax.plot(e, n, u, color=_rgb(c), lw=1.5, zorder=z)
             if text:
                 ax.text(e[1], n[1], u[1], text, color=_rgb(c), fontsize=8, fontweight="bold")
 
 
-def _draw_top(ax, item) -> None:
+def _draw_top(ax, item, z: int = 1) -> None:
     if isinstance(item, scene.Lines):
         for s in item.strips:
-            ax.plot(s[:, 1], s[:, 0], color=_rgb(item.color), lw=0.75 * item.width_px)
+            ax.plot(s[:, 1], s[:, 0], color=_rgb(item.color), lw=0.75 * item.width_px, zorder=z)
     elif isinstance(item, scene.Points):
         p = item.positions
         if item.radius_m > 0:
-            ax.scatter(p[:, 1], p[:, 0], color=_rgb(item.color), s=30, zorder=3)
+            ax.scatter(p[:, 1], p[:, 0], color=_rgb(item.color), s=30, zorder=z)
         for i, text in enumerate(item.labels or ()):
             ax.annotate(text, (p[i, 1], p[i, 0]), color=_rgb(item.color), fontsize=8, xytext=(3, 3),
                         textcoords="offset points", ha="center" if item.name == "scale_label" else "left")
@@ -59,7 +60,7 @@ def _draw_top(ax, item) -> None:
         for o, v, c, text in zip(item.origins, item.vectors, item.colors, item.labels or [None] * len(item.colors)):
             if abs(v[0]) + abs(v[1]) < 1e-9:  # pointing down: a dot seen from above
                 continue
-            ax.plot([o[1], o[1] + v[1]], [o[0], o[0] + v[0]], color=_rgb(c), lw=1.5)
+            ax.plot([o[1], o[1] + v[1]], [o[0], o[0] + v[0]], color=_rgb(c), lw=1.5, zorder=z)
             if text:
                 ax.annotate(text, (o[1] + v[1], o[0] + v[0]), color=_rgb(c), fontsize=8, fontweight="bold")
 
@@ -158,9 +159,10 @@ def render(flight: Flight, out_png: str, t_s: float | None = None, dpi: int = 10
     gs = fig.add_gridspec(1, 3, width_ratios=[1.25, 0.85, 1.0], left=0.02, right=0.97, top=0.93, bottom=0.07,
                           wspace=0.18)
     enlarged = f", vehicle drawn x{sc.vehicle_scale:g}" if sc.vehicle_scale > 1 else ""
-    ax3 = fig.add_subplot(gs[0], projection="3d")
+    ax3 = fig.add_subplot(gs[0], projection="3d", computed_zorder=False)
+    body = {i.name for i in sc.body}
     for item in (*sc.world, *now):
-        _draw3d(ax3, item)
+        _draw3d(ax3, item, 3 if item.name in body else 1)
     ax3.set_xlim(centre[1] - half, centre[1] + half)
     ax3.set_ylim(centre[0] - half, centre[0] + half)
     up_lo = min(-float(sc.bounds_ned_m[1, 2]), 0.0) - 0.5
@@ -170,7 +172,7 @@ def render(flight: Flight, out_png: str, t_s: float | None = None, dpi: int = 10
     col = gs[1].subgridspec(2, 1, height_ratios=[1.0, 0.8], hspace=0.25)
     top = fig.add_subplot(col[0])
     for item in (*sc.world, *now):
-        _draw_top(top, item)
+        _draw_top(top, item, 4 if item.name in body else 2)
     top.set_xlim(centre[1] - half, centre[1] + half)
     top.set_ylim(centre[0] - half, centre[0] + half)
     top.set_aspect("equal")
@@ -184,13 +186,12 @@ def render(flight: Flight, out_png: str, t_s: float | None = None, dpi: int = 10
     _plot_panels(fig, gs[2], flight, t_s)
     fig.suptitle(f"{flight.source or 'flight'}   {_caption(flight, t_s)}", fontsize=9)
 
-    fig.canvas.draw()
+    fig.savefig(out_png, dpi=dpi, facecolor=BACKGROUND)  # draws it: the transforms below are those drawn
     w, h = fig.canvas.get_width_height()
     pos, _ = flight.pose_at(t_s)
     tx, ty = top.transData.transform((pos[1], pos[0]))
     x2, y2, _ = proj3d.proj_transform(pos[1], pos[0], -pos[2], ax3.get_proj())
     px, py = ax3.transData.transform((x2, y2))
-    fig.savefig(out_png, dpi=dpi, facecolor=BACKGROUND)
     plt.close(fig)
     return {"t_s": t_s, "size_px": (w, h), "vehicle_top_px": (float(tx), float(h - ty)),
             "vehicle_3d_px": (float(px), float(h - py))}
