@@ -6,6 +6,8 @@ import sys
 
 import pytest
 
+from fcuemu.tools.cli import main
+
 from .flights import write_log_dir
 
 # The interpreter with rerun-sdk made unimportable, as on a machine without the `view` extra.
@@ -25,6 +27,13 @@ def log_dir(tmp_path_factory):
     return write_log_dir(str(tmp_path_factory.mktemp("cli") / "log"), duration_s=6.0)
 
 
+class _InProcess:
+    def __init__(self, argv, capsys):
+        self.returncode = main(argv)
+        captured = capsys.readouterr()
+        self.stdout, self.stderr = captured.out, captured.err
+
+
 def _one_line(p, *words):
     lines = p.stderr.strip().splitlines()
     assert p.returncode == 2, p.stderr
@@ -35,13 +44,14 @@ def _one_line(p, *words):
 
 
 @pytest.mark.parametrize("kind", ["empty", "missing", "garbage"])
-def test_a_bad_log_folder_is_one_line_and_exit_2(tmp_path, kind):
+def test_a_bad_log_folder_is_one_line_and_exit_2(tmp_path, kind, capsys):
     folder = tmp_path / "logs"
     folder.mkdir()
     if kind == "garbage":
         (folder / "sim_states.bin").write_bytes(b"\x00\x01 not a header\n")
     target = str(folder / "nope") if kind == "missing" else str(folder)
-    _one_line(_run(["view", target, "--snapshot", str(tmp_path / "x.png")]), target)
+    argv = ["view", target, "--snapshot", str(tmp_path / "x.png")]
+    _one_line(_run(argv) if kind == "empty" else _InProcess(argv, capsys), target)  # once as a real command
     assert not (tmp_path / "x.png").exists()
 
 
@@ -67,6 +77,6 @@ def test_sitl_view_checks_the_viewer_before_it_starts_a_vehicle():
     (["--snapshot", "{tmp}/x.png", "--at", "99"], ["--at 99", "outside the flight"]),
     (["--airframe", "no-such-frame", "--save", "{tmp}/x.rrd"], ["--airframe no-such-frame"]),
 ])
-def test_bad_options_are_one_line_and_exit_2(log_dir, tmp_path, args, words):
+def test_bad_options_are_one_line_and_exit_2(log_dir, tmp_path, args, words, capsys):
     args = [a.replace("{tmp}", str(tmp_path)) for a in args]
-    _one_line(_run(["view"] + ([log_dir] if args else []) + args), *words)
+    _one_line(_InProcess(["view"] + ([log_dir] if args else []) + args, capsys), *words)
