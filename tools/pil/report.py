@@ -156,6 +156,14 @@ def plots(directory: str, mil, pil, name: str) -> list[str]:
     fig.savefig(path, dpi=90)
     plt.close(fig)
     files.append(path)
+
+    from ..view.flight import Flight
+    from ..view.logdir import add_steplogs
+    from ..view.snapshot import render
+
+    path = os.path.join(directory, "flight.png")  # the PIL flight at its end, as `fcuemu view --snapshot` draws it
+    render(add_steplogs(Flight(), pil.sim, pil.fcu, f"{name}: PIL"), path)
+    files.append(path)
     return files
 
 

@@ -94,8 +94,20 @@ def _recording(args, rr):
         rr.serve_web_viewer(web_port=args.port, open_browser=not args.no_browser, connect_to=uri)
         print(f"{PROG}: the viewer is at http://127.0.0.1:{args.port}/?url={uri}   (Ctrl-C to stop)", flush=True)
     else:
-        rec.spawn(default_blueprint=bp)
+        rr.spawn(executable_path=_viewer_binary(), recording=rec, default_blueprint=bp)
     return rec
+
+
+def _viewer_binary() -> str | None:
+    """The viewer shipped in the rerun-sdk wheel (a venv's bin/ need not be on PATH); None: search PATH."""
+    import importlib.util
+
+    spec = importlib.util.find_spec("rerun_cli")
+    for folder in (spec.submodule_search_locations or []) if spec else []:
+        path = os.path.join(folder, "rerun")
+        if os.access(path, os.X_OK):
+            return path
+    return None
 
 
 def _no_display(args) -> bool:
@@ -161,13 +173,16 @@ def _wait_for_signal(duration_s: float | None, tick=None, period_s: float = 0.5)
     stop = []
     signal.signal(signal.SIGTERM, lambda *_: stop.append("SIGTERM"))
     end = None if duration_s is None else time.monotonic() + duration_s
+    next_tick = time.monotonic()
     try:
         while not stop and (end is None or time.monotonic() < end):
             if tick is not None:
                 reason = tick()
                 if reason:
                     return reason
-            time.sleep(period_s if end is None else max(0.0, min(period_s, end - time.monotonic())))
+            next_tick = max(next_tick + period_s, time.monotonic())  # a fixed rate; a slow frame is not made up
+            wake = next_tick if end is None else min(next_tick, end)
+            time.sleep(max(0.0, wake - time.monotonic()))
     except KeyboardInterrupt:
         pass
     return None

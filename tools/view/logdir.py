@@ -42,15 +42,20 @@ def load_dir(path: str) -> Flight:
     sim = _steplog(path, SIM_STATES) if SIM_STATES in names else None
     flight = load_tlog(os.path.join(path, TLOG), need_vehicle=fcu is None and sim is None) \
         if TLOG in names else Flight()
-    flight.source = path
+    return add_steplogs(flight, sim, fcu, path)
+
+
+def add_steplogs(flight: Flight, sim, fcu, source: str) -> Flight:
+    """The step logs' series (read by iolib.steplog, or a run's columns) added to a flight."""
+    flight.source = source
     if fcu is not None:
         flight.series.update(fcu_series(fcu))
     if sim is not None:
         flight.series.update(sim_series(sim, fcu is None))
-        home = sim.meta.get("home")
+        home = getattr(sim, "meta", {}).get("home")
         if flight.home_lla is None and home:
             flight.home_lla, flight.home_ned_m = tuple(home), (0.0, 0.0, 0.0)
-    meta = (sim.meta if sim is not None else {}) or (fcu.meta if fcu is not None else {})
+    meta = getattr(sim, "meta", None) or getattr(fcu, "meta", None) or {}
     flight.airframe = meta.get("airframe")
     flight.rotors = rotors_of(flight.airframe)
     return flight

@@ -162,11 +162,18 @@ class LivePublisher:
         self.last = None  # what the last frame drew: {"t_s", "pos_ned_m", ...}
         self._texts = 0
         self._styled = set()
+        self._world: set = set()
 
     def _static(self, d) -> None:
+        rr, _ = import_rerun()
         flight = Flight(home_ned_m=d.home_ned_m, home_lla=d.home_lla, mission=d.mission_items(), regions=d.regions(),
                         rotors=self.rotors, airframe=self.label)
-        log_static(self.rec, scene.build(flight), self.label)
+        sc = scene.build(flight)
+        log_static(self.rec, sc, self.label)
+        names = {item.name for item in sc.world}
+        for gone in self._world - names:  # a mission cleared, a fence removed
+            self.rec.log(f"world/{gone}", rr.Clear(recursive=False), static=True)
+        self._world = names
 
     def frame(self) -> bool:
         """Draw the newest state; False if nothing new has arrived since the last frame."""
