@@ -31,7 +31,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--airframe", default=None, help="live: the plant airframe to draw (default: a generic quad X)")
     p.add_argument("--snapshot", default=None, metavar="OUT.png",
                    help="render the scene and the plots headless to a PNG (needs no viewer) and exit")
-    p.add_argument("--at", type=float, default=None, metavar="T", help="--snapshot at vehicle time T s (default: the end)")
+    p.add_argument("--at", type=float, default=None, metavar="T",
+                   help="--snapshot at vehicle time T s (default: the end)")
     p.add_argument("--web", action="store_true", help="serve the viewer to a browser instead of opening a window")
     p.add_argument("--port", type=int, default=9090, help="--web: the web viewer's port")
     p.add_argument("--no-browser", action="store_true", help="--web: do not open a browser")
@@ -138,7 +139,8 @@ def run(args) -> int:
         except ViewerMissing as e:
             return _fail(str(e))
         if _no_display(args):
-            return _fail("no display for the viewer window: use --web (a browser), --save FILE.rrd or --snapshot OUT.png")
+            return _fail("no display for the viewer window: use --web (a browser), --save FILE.rrd "
+                         "or --snapshot OUT.png")
     if flight is not None:
         return _from_log(args, rr, flight)
     return _live(args, rr)
@@ -156,7 +158,10 @@ def _from_log(args, rr, flight) -> int:
         return 0
     from .rerun_view import replay
 
-    rec = _recording(args, rr)
+    try:
+        rec = _recording(args, rr)
+    except Exception as e:  # a port in use, a viewer that cannot start: Rerun's own words
+        return _fail(f"cannot start the viewer: {e}")
     replay(rec, flight)
     rec.flush()
     if args.save:
@@ -208,7 +213,10 @@ def _live(args, rr) -> int:
             return _live_snapshot(args, link, rotors, reason)
         from .rerun_view import LivePublisher
 
-        rec = _recording(args, rr)
+        try:
+            rec = _recording(args, rr)
+        except Exception as e:
+            return _fail(f"cannot start the viewer: {e}")
         pub = LivePublisher(rec, link, rotors, args.airframe)
         reason = _wait_for_signal(args.duration, lambda: pub.frame() and None or link.lost(), 1.0 / args.fps)
         rec.flush()

@@ -7,8 +7,9 @@ back (UDP: what a slow reader does not take, the kernel drops; it never blocks t
 
 It talks like an observer, not a ground station: heartbeats as MAV_TYPE_ONBOARD_CONTROLLER
 (so it never masks a vehicle's GCS-link-loss failsafe), the stream rates it draws from
-(SET_MESSAGE_INTERVAL on its own link), requests for HOME_POSITION and GPS_GLOBAL_ORIGIN, and the mission protocol's download (the mission again whenever
-MISSION_CURRENT shows a new one, the geofence once) so planned items are shown.
+(SET_MESSAGE_INTERVAL on its own link), requests for HOME_POSITION and GPS_GLOBAL_ORIGIN,
+and the mission protocol's download (the mission again whenever MISSION_CURRENT shows a new
+one, the geofence once) so planned items are shown.
 """
 
 from __future__ import annotations
@@ -118,7 +119,8 @@ class LiveLink:
     def __init__(self, url: str, sysid: int | None = None):
         self.url = url
         self.conn = mavutil.mavlink_connection(pymavlink_url(url), source_system=VIEW_SYSID,
-                                               source_component=VIEW_COMPID, dialect="common", autoreconnect=True)
+                                               source_component=VIEW_COMPID, dialect="common", autoreconnect=True,
+                                               retries=0)
         self.decoder = TelemetryDecoder(sysid, bounded=True)
         self.download = MissionDownload(self)
         self.download.want(TYPE_FENCE)

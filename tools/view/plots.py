@@ -61,14 +61,16 @@ def _scalar(scale=1.0):
 
 
 SIGNALS = (
-    *(Signal("attitude", n, "q_wxyz", _euler(i), c) for i, (n, c) in enumerate(zip(("roll", "pitch", "yaw"), (_R, _G, _B)))),
+    *(Signal("attitude", n, "q_wxyz", _euler(i), c)
+      for i, (n, c) in enumerate(zip(("roll", "pitch", "yaw"), (_R, _G, _B)))),
     *(Signal("attitude", n + " sp", "q_sp_wxyz", _euler(i), c, True)
       for i, (n, c) in enumerate(zip(("roll", "pitch", "yaw"), (_R, _G, _B)))),
     *(Signal("rates", n, "rates_frd_rad_s", _col(i, DEG), c) for i, (n, c) in enumerate(zip("pqr", (_R, _G, _B)))),
     *(Signal("rates", n + " sp", "rates_sp_frd_rad_s", _col(i, DEG), c, True)
       for i, (n, c) in enumerate(zip("pqr", (_R, _G, _B)))),
     *(Signal("position", n, "pos_ned_m", _col(i), c) for i, (n, c) in enumerate(zip("NED", (_R, _G, _B)))),
-    *(Signal("position", n + " sp", "pos_sp_ned_m", _col(i), c, True) for i, (n, c) in enumerate(zip("NED", (_R, _G, _B)))),
+    *(Signal("position", n + " sp", "pos_sp_ned_m", _col(i), c, True)
+      for i, (n, c) in enumerate(zip("NED", (_R, _G, _B)))),
     *(Signal("rotors", f"w{i + 1} rad/s", "rotor_rad_s", _col(i), _ROTOR[i]) for i in range(4)),
     *(Signal("rotors", f"u{i + 1} x1000", "rotor_cmd", _col(i, 1000.0), _ROTOR[i], True) for i in range(4)),
     Signal("battery", "voltage V", "battery_v", _scalar(), _B),
