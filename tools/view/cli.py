@@ -120,16 +120,6 @@ def run(args) -> int:
     problem = _check(args)
     if problem:
         return _fail(problem)
-    flight = None
-    if args.log is not None:
-        from .flight import ViewInputError
-        from .logdir import load
-
-        try:
-            flight = load(args.log)
-            flight.t_range_s()
-        except ViewInputError as e:
-            return _fail(str(e))
     rr = None
     if args.snapshot is None:
         from .rerun_view import ViewerMissing, import_rerun
@@ -141,6 +131,16 @@ def run(args) -> int:
         if _no_display(args):
             return _fail("no display for the viewer window: use --web (a browser), --save FILE.rrd "
                          "or --snapshot OUT.png")
+    flight = None
+    if args.log is not None:
+        from .flight import ViewInputError
+        from .logdir import load
+
+        try:
+            flight = load(args.log)
+            flight.t_range_s()
+        except ViewInputError as e:
+            return _fail(str(e))
     if flight is not None:
         return _from_log(args, rr, flight)
     return _live(args, rr)
