@@ -2,8 +2,8 @@
 
 The launcher passes FCUEMU_PARENT_PID; we arm PR_SET_PDEATHSIG (Linux) before the
 program starts, and exit at once if the launcher is already gone. PROGRAM is
-`sim`, `fcu` or `vserial`. However the launcher goes (Ctrl-C, SIGTERM, kill -9), the program
-ends without a traceback: a stop in the middle of anything is a clean exit, and a closed
+`sim`, `fcu`, `vserial` or `view`. However the launcher goes (Ctrl-C, SIGTERM, kill -9), the
+program ends without a traceback: a stop in the middle of anything is a clean exit, and a closed
 stdout (the launcher's pipe) is dropped.
 """
 
@@ -33,7 +33,7 @@ def main() -> int:
     if hasattr(signal, "SIGXFSZ"):  # a file-size limit makes a write fail (handled), not the process die
         signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
     if len(sys.argv) < 2:
-        print("usage: python -m fcuemu.tools.child sim|fcu|vserial ARGS...", file=sys.stderr)
+        print("usage: python -m fcuemu.tools.child sim|fcu|vserial|view ARGS...", file=sys.stderr)
         return 2
     program, argv = sys.argv[1], sys.argv[2:]
     if program == "sim":
@@ -42,6 +42,8 @@ def main() -> int:
         from fcuemu.fcu.__main__ import main as entry
     elif program == "vserial":
         from fcuemu.tools.vserial import main as entry
+    elif program == "view":
+        from fcuemu.tools.view.cli import main as entry
     else:
         print(f"tools.child: unknown program {program!r}", file=sys.stderr)
         return 2

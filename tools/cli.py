@@ -34,6 +34,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "campaign": ("fcuemu.tools.campaign.cli", "many lockstep runs across cores or a Ray cluster"),
     "bench": ("fcuemu.tools.bench.cli", "measure speed and write BENCHMARKS.md"),
     "soak": ("fcuemu.tools.soak.cli", "fault and fuzz figures against a running vehicle (RELIABILITY.md)"),
+    "view": ("fcuemu.tools.view.cli", "a flight in 3D with time-synced plots, from a log or live over MAVLink"),
 }
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
