@@ -230,9 +230,11 @@ class Firmware:
         landed = bus.vehicle_status.landed
         if isinstance(sp, RatesSetpoint):
             torque = self.control.rates(sp.rates_frd_rad_s, bus.estimate, dt, landed)
+            thrust = -sp.thrust_body[2]
         else:
             torque = self.control.attitude(sp, bus.estimate, dt, landed)
-        bus.torque_setpoint = TorqueThrustSetpoint(t_us, torque, -sp.thrust_body[2])
+            thrust = self.control.collective(sp, bus.estimate, bus.control_mode.position_enabled)
+        bus.torque_setpoint = TorqueThrustSetpoint(t_us, torque, thrust)
         bus.rates_setpoint = RatesSetpoint(t_us, self.control.rates_sp, sp.thrust_body)
 
     def task_mixer(self, t_us: int) -> None:

@@ -56,7 +56,7 @@ TASKS: tuple[TaskSpec, ...] = (
              ("attitude_setpoint", "takeoff_status"), CORE,
              doc="takeoff handling, then position and velocity control -> attitude and thrust"),
     TaskSpec("attitude", CONTROL_HZ, 40,
-             ("attitude_setpoint", "estimate", "vehicle_status", "takeoff_status"),
+             ("attitude_setpoint", "estimate", "vehicle_status", "takeoff_status", "control_mode"),
              ("torque_setpoint", "rates_setpoint"), CORE,
              doc="attitude law (ATT_CTRL_MODE) and, for the PX4 cascade, the rate PID -> torque"),
     TaskSpec("mixer", CONTROL_HZ, 30, ("torque_setpoint", "vehicle_status", "takeoff_status"),

@@ -8,6 +8,9 @@ called by each stage method). ATT_CTRL_MODE selects the attitude law::
     0  PX4:          AttitudeController -> rate setpoint -> RateController -> torque (normalized)
     1  Euler PID:    EulerPidController -> torque N m -> / torque_per_unit
     2  backstepping: BacksteppingController -> torque N m -> / torque_per_unit
+    3  seed 001:     AnglePidController -> torque N m -> / torque_per_unit; ``collective`` divides
+                     an attitude setpoint's thrust by the tilt (controller.m) unless it came
+                     from the position controller
 
 Rate setpoints from outside (acro, offboard rates) always go through the PX4 rate PID
 (``rates``). The allocator's saturation flags of the previous ``mix`` are handed to the
@@ -18,13 +21,14 @@ w = u w_max), ``Omega_r = sum(sign(KM_i) w_i)`` (CCW positive).
 
 from __future__ import annotations
 
+from .angle_pid import AnglePidController, AnglePidGains, tilt_thrust
 from .attitude import (AttitudeController, AttitudeGains, BacksteppingController, BacksteppingGains,
                        EulerPidController, EulerPidGains)
 from .mixer import Allocation, Mixer, MixerConfig
 from .position import PositionController, PositionGains
 from .rate import RateController, RateGains
 
-MODE_PX4, MODE_EULER_PID, MODE_BACKSTEPPING = 0, 1, 2
+MODE_PX4, MODE_EULER_PID, MODE_BACKSTEPPING, MODE_ANGLE_PID = 0, 1, 2, 3
 
 
 class ControlChain:
@@ -32,7 +36,7 @@ class ControlChain:
         self.params = params
         self._version = None
         self.position_ctrl = self.attitude_ctrl = self.rate_ctrl = None
-        self.euler_ctrl = self.bs_ctrl = self.mixer = None
+        self.euler_ctrl = self.bs_ctrl = self.angle_ctrl = self.mixer = None
         self.mode = MODE_PX4
         self.w_max = 1.0
         self.rates_sp = (0.0, 0.0, 0.0)
@@ -53,6 +57,7 @@ class ControlChain:
             self.rate_ctrl = RateController(RateGains.from_params(p))
             self.euler_ctrl = EulerPidController(EulerPidGains.from_params(p))
             self.bs_ctrl = BacksteppingController(BacksteppingGains.from_params(p))
+            self.angle_ctrl = AnglePidController(AnglePidGains.from_params(p))
             self.mixer = Mixer(alloc)
         else:
             self.position_ctrl.set_gains(PositionGains.from_params(p))
@@ -60,6 +65,7 @@ class ControlChain:
             self.rate_ctrl.set_gains(RateGains.from_params(p))
             self.euler_ctrl.set_gains(EulerPidGains.from_params(p))
             self.bs_ctrl.set_gains(BacksteppingGains.from_params(p))
+            self.angle_ctrl.set_gains(AnglePidGains.from_params(p))
             u, sp, sn = self.mixer.u, self.mixer.sat_pos, self.mixer.sat_neg
             self.mixer.set_allocation(alloc)
             if len(u) == alloc.n:
@@ -74,7 +80,7 @@ class ControlChain:
 
     def reset(self) -> None:
         """Zero every integrator (disarmed, mode change)."""
-        for c in (self.position_ctrl, self.rate_ctrl, self.euler_ctrl, self.bs_ctrl):
+        for c in (self.position_ctrl, self.rate_ctrl, self.euler_ctrl, self.bs_ctrl, self.angle_ctrl):
             c.reset()
 
     # -- stages --------------------------------------------------------------------------------
@@ -98,8 +104,8 @@ class ControlChain:
             t = rc.update(r, est.rates_frd_rad_s, dt, landed)
         else:
             euler = (est.roll_rad, est.pitch_rad, est.yaw_rad)
-            if mode == MODE_EULER_PID:
-                ec = self.euler_ctrl
+            if mode == MODE_EULER_PID or mode == MODE_ANGLE_PID:
+                ec = self.euler_ctrl if mode == MODE_EULER_PID else self.angle_ctrl
                 ec.sat_pos, ec.sat_neg = mx.sat_pos, mx.sat_neg
                 tn = ec.update(att_sp.q_d_wxyz, euler, est.rates_frd_rad_s, dt,
                                att_sp.yaw_sp_move_rate_rad_s, landed)
@@ -110,6 +116,16 @@ class ControlChain:
             t = (tn[0] / k[0], tn[1] / k[1], tn[2] / k[2])
         self.torque = t
         return t
+
+    def collective(self, att_sp, est, position_controlled: bool = True) -> float:
+        """The collective thrust (0..1) of an attitude setpoint: as set, except for the seed 001
+        law's own thrust rule (divided by the tilt) when the position controller did not set it."""
+        if self.params.version != self._version:
+            self.refresh()
+        thrust = -att_sp.thrust_body[2]
+        if self.mode == MODE_ANGLE_PID and not position_controlled:
+            return tilt_thrust(thrust, est.roll_rad, est.pitch_rad)
+        return thrust
 
     def rates(self, rates_sp, est, dt: float, landed: bool = False):
         """Body-rate setpoint (rad/s) + Estimate -> normalized torque (PX4 rate PID)."""
