@@ -44,6 +44,9 @@ TUNABLE = {
     (2, "roll"): ("BS_C1", "BS_C2"),
     (2, "pitch"): ("BS_C3", "BS_C4"),
     (2, "yaw"): ("BS_C5", "BS_C6"),
+    (3, "roll"): ("ANG_KP", "ANG_KI", "ANG_KD"),   # one set for the three axes (controller.m)
+    (3, "pitch"): ("ANG_KP", "ANG_KI", "ANG_KD"),
+    (3, "yaw"): ("ANG_KP", "ANG_KI", "ANG_KD"),
     "z": ("MPC_Z_P", "MPC_Z_VEL_P_ACC", "MPC_Z_VEL_I_ACC"),
     "x": ("MPC_XY_P", "MPC_XY_VEL_P_ACC", "MPC_XY_VEL_I_ACC", "MPC_XY_VEL_D_ACC"),
     "y": ("MPC_XY_P", "MPC_XY_VEL_P_ACC", "MPC_XY_VEL_I_ACC", "MPC_XY_VEL_D_ACC"),
@@ -63,7 +66,7 @@ def tunable(axis: str, controller: str) -> tuple:
 
 def add_arguments(p) -> None:
     p.add_argument("--axis", required=True, choices=("roll", "pitch", "yaw", "z", "x", "y"))
-    p.add_argument("--controller", default="pid", help="pid, pd, euler-pid, euler-pd or backstepping")
+    p.add_argument("--controller", default="pid", help="pid, pd, euler-pid, euler-pd, backstepping, seed001-pid or seed001-pd")
     p.add_argument("--objective", choices=("itae", "ise"), default="itae")
     p.add_argument("--max-overshoot", type=float, default=None, metavar="P", help="peak overshoot limit, %%")
     p.add_argument("--min-phase-margin", type=float, default=None, metavar="DEG",

@@ -23,7 +23,8 @@ import numpy as np
 
 from fcuemu.iolib.args import parse_assignments
 
-from .experiments import AXES, AXIS_DEFAULTS, CONTROLLERS, INTEGRAL_PARAMS, StepConfig, resolve_airframe, run_step
+from .experiments import (AXES, AXIS_DEFAULTS, CONTROLLERS, INTEGRAL_PARAMS, StepConfig, check_pd_params,
+                          resolve_airframe, run_step)
 from .report import Report, fmt_complex, pyplot
 
 DEFAULT_CONTROLLERS = "pid,pd,euler-pid,euler-pd,backstepping"
@@ -146,6 +147,8 @@ def run_step_cmd(args) -> int:
     ctrls = _list(args.controller, tuple(CONTROLLERS), "controller")
     wind, torque = _vec3(args.wind, "--wind"), _vec3(args.torque, "--torque")
     extra = extra_params(args)
+    for c in ctrls:
+        check_pd_params(c, extra)
     name = "analyze-step-" + "-".join(axes)
     rep = Report(_report_dir(args, name), f"fcuemu analyze step: {', '.join(axes)} on {args.airframe}")
     dist = []
@@ -174,6 +177,9 @@ def run_step_cmd(args) -> int:
         relaxed = sorted({n for r in results for n in r.relaxed})
         if relaxed:
             rep.text(f"Outside PX4's range in this analysis only: {', '.join(relaxed)}.")
+        for r in results:
+            if not r.ok:
+                rep.text(f"{r.config.controller}: not ok: {r.note}.")
         lin = {}
         if not args.no_linear and axis in ("roll", "pitch", "yaw", "z"):
             from .linear import build_loop
@@ -217,7 +223,8 @@ def _dominant(poles_s) -> str:
     p = max(ps, key=lambda v: v.real)
     wn = abs(p)
     zeta = -p.real / wn if wn > 0 else 1.0
-    return f"{fmt_complex(p)} (wn {wn:.3g}, zeta {zeta:.2f})"
+    # (margins of a loop that closes unstable say nothing: the pole does)
+    return f"{fmt_complex(p)} (wn {wn:.3g}, zeta {zeta:.2f})" + (" UNSTABLE" if p.real > 1e-6 else "")
 
 
 def run_linear_cmd(args) -> int:
@@ -227,6 +234,8 @@ def run_linear_cmd(args) -> int:
     axes = _list(args.axis, ("roll", "pitch", "yaw", "z"), "axis")
     ctrls = _list(args.controller, tuple(CONTROLLERS), "controller")
     extra = extra_params(args)
+    for c in ctrls:
+        check_pd_params(c, extra)
     af = resolve_airframe(args.airframe, args.motor_model)
     rep = Report(_report_dir(args, "analyze-linear"), f"fcuemu analyze linear: {af.name} at hover")
     lp = linearise_plant(af, firmware_params(af, "pid", extra))

@@ -30,6 +30,7 @@ import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
 
 from fcuemu.fcu.control.attitude import euler_to_quat
+from fcuemu.fcu.control.chain import MODE_ANGLE_PID
 from fcuemu.fcu.topics import NAN, AttitudeSetpoint, TrajectorySetpoint
 from fcuemu.sim.airframe import Airframe, load_airframe
 
@@ -49,7 +50,7 @@ AXIS_DEFAULTS = {
     "y": (2.0, 6.0, 10.0),
 }
 INTEGRAL_PARAMS = ("MC_ROLLRATE_I", "MC_PITCHRATE_I", "MC_YAWRATE_I", "EUL_ROLL_I", "EUL_PITCH_I", "EUL_YAW_I",
-                   "MPC_XY_VEL_I_ACC", "MPC_Z_VEL_I_ACC")
+                   "ANG_KI", "MPC_XY_VEL_I_ACC", "MPC_Z_VEL_I_ACC")
 # name -> (ATT_CTRL_MODE, integrators zeroed)
 CONTROLLERS = {
     "pid": (0, False),          # PX4 cascade: quaternion P + rate PID, PX4 position PID
@@ -57,6 +58,8 @@ CONTROLLERS = {
     "euler-pid": (1, False),    # seed 002 / 000 Euler-angle PID
     "euler-pd": (1, True),
     "backstepping": (2, False),  # seed 000 (no integral in the attitude law; position loop PX4's)
+    "seed001-pid": (3, False),   # seed 001 controller.m's angle PID (Kd 4, Kp 3, Ki 5.5)
+    "seed001-pd": (3, True),     # its PD
 }
 T_ARM_US = 1_000_000
 T_HOLD_US = 8_000_000
@@ -73,6 +76,16 @@ def controller_params(name: str) -> dict:
     if pd:
         out.update({n: 0.0 for n in INTEGRAL_PARAMS})
     return out
+
+
+def check_pd_params(controller: str, params: dict) -> None:
+    """A pd variant stays a PD: an integral gain set on top of it is an error, never a silent PID."""
+    if controller in CONTROLLERS and CONTROLLERS[controller][1]:
+        bad = sorted(n for n in INTEGRAL_PARAMS if n in params and float(params[n]) != 0.0)
+        if bad:
+            raise ValueError(f"controller {controller} has every integral gain zeroed; "
+                             f"{', '.join(f'{n}={params[n]:g}' for n in bad)} would make it a PID "
+                             f"(use {controller.replace('pd', 'pid')} for that)")
 
 
 def set_params(registry, params: dict, relax: bool = True) -> list[str]:
@@ -116,6 +129,7 @@ class StepConfig:
     def __post_init__(self):
         if self.axis not in AXES:
             raise ValueError(f"unknown axis {self.axis!r} (one of {', '.join(AXES)})")
+        check_pd_params(self.controller, self.params)
         d = AXIS_DEFAULTS[self.axis]
         self.size = d[0] if self.size is None else float(self.size)
         self.settle_s = d[1] if self.settle_s is None else float(self.settle_s)
@@ -203,7 +217,9 @@ class StepExperiment:
             r = value if cfg.axis == "roll" else 0.0
             p = value if cfg.axis == "pitch" else 0.0
             y = self.hold_yaw + (value if cfg.axis == "yaw" else 0.0)
-            thr = self.hold_thrust / (math.cos(r) * math.cos(p))
+            thr = self.hold_thrust
+            if CONTROLLERS[cfg.controller][0] != MODE_ANGLE_PID:  # that law divides by the tilt itself
+                thr /= math.cos(r) * math.cos(p)
             q = tuple(f32(c) for c in euler_to_quat(r, p, y))
             return AttitudeSetpoint(t, q, (0.0, 0.0, -f32(thr)), 0.0)
         x, y, z = self.hold_pos
@@ -274,6 +290,11 @@ class StepExperiment:
         mode = v.fw.commander.mode.name
         ok = mode == "OFFBOARD" and v.fw.commander.armed
         note = "" if ok else f"ended in {mode}{'' if v.fw.commander.armed else ', disarmed'}"
+        grounded = np.nonzero(sim["on_ground"][k0:] > 0.5)[0]
+        if len(grounded):  # fell out of the hover: whatever the metrics say, the run failed
+            ok = False
+            t_hit = tt[k0 + grounded[0]] - t_step
+            note = "; ".join(x for x in (f"hit the ground {t_hit:+.2f} s from the step", note) if x)
         return StepResult(cfg, t, y, ref, u, m, relaxed, ok, note)
 
 

@@ -94,8 +94,8 @@ def linearise_attitude_controller(params: ParamRegistry, axis: str, hp: HoverPoi
     j = AXIS_INDEX[axis]
     chain = ControlChain(params)
     chain.mix((0.0, 0.0, 0.0), hp.thrust0, True)  # the mixer's last outputs (backstepping's Omega_r)
-    pids = list(chain.rate_ctrl.pids) + list(chain.euler_ctrl.pids)
-    names = tuple(f"{grp}[{k % 3}].{what}" for k, grp in enumerate(["rate"] * 3 + ["euler"] * 3)
+    pids = list(chain.rate_ctrl.pids) + list(chain.euler_ctrl.pids) + list(chain.angle_ctrl.pids)
+    names = tuple(f"{grp}[{k % 3}].{what}" for k, grp in enumerate(["rate"] * 3 + ["euler"] * 3 + ["angle"] * 3)
                   for what in ("integral", "d_filt", "prev_meas"))
 
     def restore(s):

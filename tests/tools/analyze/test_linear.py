@@ -125,3 +125,14 @@ def test_linear_loop_predicts_the_mil_step():
     bs = analyse_axis(af, "roll", "backstepping")
     assert bs["pm_deg"] < r["pm_deg"]                         # the seed laws have less phase margin
     assert 1.0 < r["bandwidth_rad_s"] * ml["rise_time_s"] < 4.0   # bandwidth x rise time ~ 2.2 (first order)
+
+
+def test_seed001_printed_integral_sign_has_a_closed_loop_root_at_plus_0_80():
+    """The firmware's own seed 001 loop (ATT_CTRL_MODE 3 on seed001, 20 ms motors), linearised: its
+    printed `- Ki integral2` (ANG_KI = -5.5) puts a real root at +0.80 rad/s; the other sign is stable."""
+    af = load_airframe("seed001")
+    printed = analyse_axis(af, "roll", "seed001-pid", {"ANG_KI": -5.5})["cl_poles_s"]
+    right = [complex(p) for p in printed if complex(p).real > 0]
+    assert len(right) == 1 and abs(right[0].imag) < 1e-9 and right[0].real == pytest.approx(0.80, abs=0.01)
+    fixed = [complex(p) for p in analyse_axis(af, "roll", "seed001-pid", {"ANG_KI": 5.5})["cl_poles_s"]]
+    assert max(p.real for p in fixed) == pytest.approx(-0.205, abs=0.01)  # -0.20 +- 1.23j: slow, lightly damped

@@ -55,3 +55,28 @@ def test_analyze_step_cli_writes_the_report(tmp_path, capsys):
     assert 0.3 < m["rise_time_s"] < 1.5 and m["ok"]
     assert (tmp_path / "step_yaw.png").stat().st_size > 10_000
     assert "| controller |" in (tmp_path / "report.md").read_text()
+
+
+def test_pd_with_an_integral_gain_set_on_top_is_an_error_not_a_pid(capsys):
+    from fcuemu.tools.cli import main
+
+    with pytest.raises(ValueError, match="EUL_ROLL_I"):
+        StepConfig("roll", "euler-pd", params={"EUL_ROLL_I": 5.0})
+    StepConfig("roll", "euler-pd", params={"EUL_ROLL_I": 0.0, "EUL_ROLL_P": 100.0})  # zero or other gains: fine
+    for kind in ("step", "linear"):
+        rc = main(["analyze", kind, "--axis", "roll", "--controller", "pid,pd", "--set", "MC_ROLLRATE_I=0.2"])
+        assert rc == 2
+        err = capsys.readouterr().err
+        assert "MC_ROLLRATE_I=0.2 would make it a PID" in err and "Traceback" not in err
+
+
+def test_a_vehicle_that_hits_the_ground_is_not_ok():
+    r = run_step(StepConfig("z", "pid", size=-6.0, settle_s=1.0, record_s=6.0))  # 6 m down from a 5 m hover
+    assert not r.ok
+    assert "hit the ground" in r.note
+
+
+def test_seed001_controllers_step_and_their_pd_offset():
+    pid = run_step(StepConfig("roll", "seed001-pid", airframe="seed001", record_s=2.0, settle_s=1.0))
+    assert pid.ok and controller_params("seed001-pd") == {"ATT_CTRL_MODE": 3, **{n: 0.0 for n in INTEGRAL_PARAMS}}
+    assert 0.3 < pid.metrics["rise_time_s"] < 2.0  # Kp 3, Kd 4: roots -1 and -3 (PD), slow by design
