@@ -37,6 +37,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--gps-fix-delay", type=float, default=0.0, help="seconds before GPS gets a 3D fix")
     p.add_argument("--truth-rate", type=float, default=10.0,
                    help="HIL_STATE_QUATERNION rate, Hz (the fcu logs and relays it; --truth needs 250)")
+    p.add_argument("--motor-model", choices=("lag", "dc", "ideal"), default=None,
+                   help="override the airframe's motor model (ideal: the rotor speed is the command)")
+    p.add_argument("--init-pos", default="0,0,0", help="initial position N,E,D m (D < 0: in the air, rotors "
+                   "spinning at hover speed)")
+    p.add_argument("--init-vel", default="0,0,0", help="initial velocity N,E,D m/s")
+    p.add_argument("--init-att", default="0,0,0", help="initial attitude roll,pitch,yaw deg")
+    p.add_argument("--init-rates", default="0,0,0", help="initial body rates p,q,r deg/s (FRD)")
+    p.add_argument("--world", default=None, help="a world file (JSON: obstacles, range sensors, depth camera)")
 
 
 def _floats(text: str, n: int, what: str) -> tuple:
@@ -87,24 +95,27 @@ def main(argv=None) -> int:
 
 def run(args) -> int:
     signal.signal(signal.SIGTERM, _interrupt)
-    from .airframe import load_airframe
+    from .airframe import load_airframe, with_motor_model
     from .hilwire import STATE_LOG_COLUMNS
     from .link import SimLink
-    from .plant import Plant, PlantConfig
+    from .plant import Plant, PlantConfig, initial_state_fields
     from fcuemu.iolib.steplog import StepLog
 
     lat, lon, alt = _floats(args.home, 3, "home")
     wind = _floats(args.wind, 3, "wind")
     if 4000 % args.physics_dt_us:
         raise SystemExit(f"sim: --physics-dt-us {args.physics_dt_us} does not divide the 4000 us control period")
+    pos, vel = _floats(args.init_pos, 3, "init-pos"), _floats(args.init_vel, 3, "init-vel")
+    att, rates = _floats(args.init_att, 3, "init-att"), _floats(args.init_rates, 3, "init-rates")
     try:
-        airframe = load_airframe(args.airframe)
+        airframe = with_motor_model(load_airframe(args.airframe), args.motor_model)
     except (OSError, ValueError) as e:
         print(f"sim: {e}", file=sys.stderr)
         return 2
     cfg = PlantConfig(home_lat_deg=lat, home_lon_deg=lon, home_alt_m=alt, seed=args.seed,
                       noise=not args.no_noise, ground=True, wind_ned_m_s=wind, gust_std_m_s=args.gust_std,
-                      physics_dt_us=args.physics_dt_us, gps_fix_delay_s=args.gps_fix_delay)
+                      physics_dt_us=args.physics_dt_us, gps_fix_delay_s=args.gps_fix_delay,
+                      **initial_state_fields(pos, vel, att, rates))
     plant = Plant(airframe, cfg)
     try:
         transport, instance, _claim = open_link(args)

@@ -15,6 +15,7 @@ A bad file raises `AirframeError` (a ValueError) whose message names the file an
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import tomllib
@@ -35,8 +36,22 @@ _PLACE = {1: "front", -1: "rear", 0: ""}
 _SIDE = {1: "right", -1: "left", 0: ""}
 
 
+MOTOR_MODELS = ("lag", "dc", "ideal")  # sim/motors.py
+
+
 class AirframeError(ValueError):
     """A missing, unknown or invalid airframe (the message names the file and the field)."""
+
+
+def with_motor_model(af: "Airframe", model: str | None) -> "Airframe":
+    """The airframe with another motor model ("lag", "dc", "ideal"; None keeps its own)."""
+    if model is None or model == af.motor_model:
+        return af
+    if model not in MOTOR_MODELS:
+        raise AirframeError(f"motor model {model!r}: one of {', '.join(MOTOR_MODELS)}")
+    if model == "dc" and af.dc_motor is None:
+        raise AirframeError(f"airframe {af.name} has no [motors.dc] constants for the dc motor model (seed001 has them)")
+    return dataclasses.replace(af, motor_model=model)
 
 
 @dataclass(frozen=True)
@@ -129,7 +144,7 @@ class Airframe:
     sources: Mapping[str, str] = field(default_factory=dict, compare=False)
     description: str = ""
     path: str = ""
-    motor_model: str = "lag"                 # "lag" (first order, motor_tau_s) or "dc" (sim.motors)
+    motor_model: str = "lag"                 # "lag" (first order, motor_tau_s), "dc" or "ideal" (sim.motors)
     dc_motor: DcMotorParams | None = None    # [motors.dc], required by model = "dc"
 
     def hover_omega_rad_s(self, gravity_m_s2: float = 9.80665) -> float:
@@ -296,8 +311,8 @@ class _Parser:
     def motor_model(self, mot: dict, j_r: float) -> tuple[str, DcMotorParams | None]:
         """[motors] model ("lag" default, or "dc") and the [motors.dc] armature constants."""
         model = self.get(mot, "model", "motors.model", "str", "lag")
-        if model not in ("lag", "dc"):
-            self.fail("motors.model", f'must be "lag" or "dc" (got {model!r})')
+        if model not in MOTOR_MODELS:
+            self.fail("motors.model", f'must be "lag", "dc" or "ideal" (got {model!r})')
         kinds = {"resistance_ohm": "pos", "inductance_h": "pos", "ke_v_s_per_rad": "pos",
                  "kt_nm_per_a": "pos", "friction_nm_s_per_rad": "nonneg"}
         if "dc" not in mot:

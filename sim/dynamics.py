@@ -70,10 +70,11 @@ class Model:
         self.inertia_kg_m2 = af.inertia_kg_m2
         self.kt = tuple(r.kt_n_per_rad2_s2 * e for r, e in zip(af.rotors, self.efficiency))
         self.kq = tuple(r.kq_nm_per_rad2_s2 * e for r, e in zip(af.rotors, self.efficiency))
-        self.motor_lag = eff.motor_lag
+        # Ideal motors (model "ideal", or the lag effect off): the rotor speed is the command.
+        self.motor_lag = eff.motor_lag and af.motor_model != "ideal"
         self.motor_tau_s = af.motor_tau_s
         # DC motor (sim.motors): only with the lag effect on (off = ideal motors, whatever the model).
-        self.dc = af.dc_motor if (eff.motor_lag and af.motor_model == "dc") else None
+        self.dc = af.dc_motor if (self.motor_lag and af.motor_model == "dc") else None
         self.dc_supply_v = tuple(af.dc_motor.supply_v(r.kq_nm_per_rad2_s2, af.omega_max_rad_s)
                                  for r in af.rotors) if self.dc is not None else ()
         self.omega_min_rad_s = af.omega_min_rad_s

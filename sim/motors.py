@@ -21,6 +21,8 @@ airframe's motor model (`[motors] model`):
   active braking, "damped light"): the armature is shorted and back-EMF brakes the rotor.
   Integration (`dc_step`): exponential Rosenbrock-Euler on (i, w) - exact for the linear part,
   so the stiff armature (L / R ~ 0.3 ms) is stable at the 2 ms half steps of the plant's RK4.
+* "ideal": no motor dynamics, the rotor speed is the command at once (what seed 000 and seed 002
+  assume: their inputs are rotor speeds). The same as `[effects] motor_lag = false`.
 """
 
 from __future__ import annotations

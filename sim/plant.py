@@ -21,7 +21,7 @@ from fcuemu.iolib.wire import FAULTS as WIRE_FAULTS
 from .airframe import Airframe
 from .battery import Battery, BatteryReading
 from .dynamics import (G0, N_STATE, P, PZ, Q, QW, QX, QY, QZ, R, VX, VY, VZ, W1, W2, W3, W4, Model,
-                       rest_state, specific_force_frd, world_to_body)
+                       quat_from_euler, rest_state, specific_force_frd, world_to_body)
 from .environment import ZURICH_MAG_NED_GAUSS, Wind, ground_contact
 from .geodesy import LocalFrame
 from .integrator import make_rk4
@@ -53,6 +53,12 @@ class PlantConfig:
     gps_fix_delay_s: float = 0.0
     initial_pos_ned_m: tuple = (0.0, 0.0, 0.0)
     initial_yaw_rad: float = 0.0
+    # The rest of the state at t = 0 (a start in flight): roll and pitch (yaw is initial_yaw_rad),
+    # velocity, body rates, and the rotors at hover speed (what carries a vehicle in the air).
+    initial_roll_pitch_rad: tuple = (0.0, 0.0)
+    initial_vel_ned_m_s: tuple = (0.0, 0.0, 0.0)
+    initial_rates_frd_rad_s: tuple = (0.0, 0.0, 0.0)
+    initial_rotors_hover: bool = False
     # Environment constants and the battery at t = 0:
     gravity_m_s2: float = G0
     mag_field_ned_gauss: tuple = ZURICH_MAG_NED_GAUSS
@@ -77,6 +83,26 @@ class Truth(NamedTuple):
     accel_frd_m_s2: tuple[float, float, float]  # true specific force
     time_us: int = 0
     on_ground: bool = False
+
+
+def initial_state_fields(pos_ned_m=(0.0, 0.0, 0.0), vel_ned_m_s=(0.0, 0.0, 0.0), attitude_deg=(0.0, 0.0, 0.0),
+                         rates_deg_s=(0.0, 0.0, 0.0)) -> dict:
+    """PlantConfig fields of an initial state (attitude roll, pitch, yaw in deg; body rates in deg/s).
+    A start above the ground plane has its rotors at hover speed."""
+    roll, pitch, yaw = (math.radians(float(v)) for v in attitude_deg)
+    return {"initial_pos_ned_m": tuple(map(float, pos_ned_m)), "initial_yaw_rad": yaw,
+            "initial_roll_pitch_rad": (roll, pitch), "initial_vel_ned_m_s": tuple(map(float, vel_ned_m_s)),
+            "initial_rates_frd_rad_s": tuple(math.radians(float(v)) for v in rates_deg_s),
+            "initial_rotors_hover": float(pos_ned_m[2]) < 0.0}
+
+
+def initial_state(af: Airframe, cfg: PlantConfig) -> list:
+    """The state at t = 0 from the configuration (sim.dynamics order)."""
+    roll, pitch = cfg.initial_roll_pitch_rad
+    w = af.hover_omega_rad_s(cfg.gravity_m_s2) if cfg.initial_rotors_hover else 0.0
+    return [*map(float, cfg.initial_pos_ned_m), *map(float, cfg.initial_vel_ned_m_s),
+            *quat_from_euler(roll, pitch, cfg.initial_yaw_rad), *map(float, cfg.initial_rates_frd_rad_s),
+            w, w, w, w]
 
 
 def _whole_us(dt_us) -> int:
@@ -110,7 +136,11 @@ class Plant:
         self._x = rest_state(cfg.initial_pos_ned_m, cfg.initial_yaw_rad)
         self._i_arm = [0.0, 0.0, 0.0, 0.0]  # DC motor model: armature currents (A)
         self._on_ground = False
-        self._contact()
+        if (any(cfg.initial_roll_pitch_rad) or any(cfg.initial_vel_ned_m_s) or any(cfg.initial_rates_frd_rad_s)
+                or cfg.initial_rotors_hover):
+            self.set_state(initial_state(af, cfg))
+        else:
+            self._contact()
         self._mag_value = (0.0, 0.0, 0.0)
         self._baro_value = (0.0, 0.0, 0.0)
 

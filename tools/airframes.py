@@ -53,6 +53,16 @@ SEED000_PRESETS: dict[str, dict[str, float]] = {
                      "BS_C5": 4.55, "BS_C6": 21.67},
 }
 
+# Table III exactly as printed, for the seed's own assumption: ideal motors (its inputs are rotor
+# speeds). With ideal motors at 250 Hz the roll pair flies (phase margin 47 deg, pole -27.7 rad/s);
+# with the 20 ms lag it does not (phase margin -3 deg, the limit cycle above).
+SEED000_TABLE3: dict[str, dict[str, float]] = {
+    "backstepping": {"ATT_CTRL_MODE": 2, **{f"BS_C{i}": SEED000_TABLES["backstepping"][f"c{i}"] for i in range(1, 7)}},
+}
+
+# Scenario presets (`preset = NAME`): name -> controller -> parameters.
+PRESETS: dict[str, dict[str, dict[str, float]]] = {"seed000": SEED000_PRESETS, "seed000-table3": SEED000_TABLE3}
+
 
 
 def model_params(mass_kg: float, inertia_kg_m2, rotors, omega_max_rad_s: float,

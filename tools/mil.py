@@ -28,7 +28,7 @@ from fcuemu.fcu.mavlink.hil import battery_from_hil, gps_from_hil, sensor_from_h
 from fcuemu.fcu.params import ParamRegistry
 from fcuemu.fcu.scheduler import Scheduler
 from fcuemu.fcu.tasks import CORE, add_tasks
-from fcuemu.sim.airframe import Airframe, load_airframe
+from fcuemu.sim.airframe import Airframe, load_airframe, with_motor_model
 from fcuemu.sim.hilwire import STATE_LOG_COLUMNS, battery_fields, hil_gps_fields, hil_sensor_fields
 from fcuemu.sim.plant import Plant, PlantConfig
 
@@ -100,11 +100,15 @@ class MilVehicle:
     def __init__(self, airframe: str = "luukkonen", *, seed: int = 0, params: dict | None = None,
                  home=DEFAULT_HOME, noise: bool = True, wind_ned_m_s=(0.0, 0.0, 0.0), gust_std_m_s: float = 0.0,
                  physics_dt_us: int = 4000, gps_fix_delay_s: float = 0.0, truth_rate_hz: float = 10.0,
-                 battery_rate_hz: float = 10.0, log: bool = True, quantize: bool = True):
+                 battery_rate_hz: float = 10.0, log: bool = True, quantize: bool = True,
+                 motor_model: str | None = None, initial: dict | None = None):
+        """`motor_model` overrides the airframe's; `initial`: the state at t = 0 as
+        `sim.plant.initial_state_fields(...)` gives it (the sim's --init-* options)."""
         af = airframe if isinstance(airframe, Airframe) else load_airframe(airframe)
+        af = with_motor_model(af, motor_model)
         cfg = PlantConfig(home_lat_deg=home[0], home_lon_deg=home[1], home_alt_m=home[2], seed=seed, noise=noise,
                           ground=True, wind_ned_m_s=tuple(wind_ned_m_s), gust_std_m_s=gust_std_m_s,
-                          physics_dt_us=physics_dt_us, gps_fix_delay_s=gps_fix_delay_s)
+                          physics_dt_us=physics_dt_us, gps_fix_delay_s=gps_fix_delay_s, **(initial or {}))
         self.airframe = af
         self.plant = Plant(af, cfg)
         self.params = ParamRegistry()

@@ -73,7 +73,7 @@ def add_arguments(p) -> None:
                    help="phase margin floor, deg (roll, pitch, yaw, z)")
     p.add_argument("--budget", type=int, default=60, help="simulated steps the search may fly (default 60)")
     p.add_argument("--airframe", default="luukkonen")
-    p.add_argument("--motor-model", choices=("lag", "dc"), default=None)
+    p.add_argument("--motor-model", choices=("lag", "dc", "ideal"), default=None)
     p.add_argument("--size", type=float, default=None, help="step size (deg for angles, m for x/y/z); default as analyze step")
     p.add_argument("--settle", type=float, default=None, help="s from the hold (new gains) to the step")
     p.add_argument("--record", type=float, default=None, help="s after the step")

@@ -53,6 +53,13 @@ class VehicleSpec:
     gcs_serial_baud: int | None = None  # the GCS link over a vserial pair at this baud (radio emulation: sik)
     signing_key: str | None = None
     signing_file: str | None = None
+    # The plant (scenarios): another motor model, the state at t = 0, a world file (sim/world.py).
+    motor_model: str | None = None
+    init_pos_ned_m: tuple = (0.0, 0.0, 0.0)
+    init_vel_ned_m_s: tuple = (0.0, 0.0, 0.0)
+    init_attitude_deg: tuple = (0.0, 0.0, 0.0)
+    init_rates_deg_s: tuple = (0.0, 0.0, 0.0)
+    world_file: str | None = None
 
 
 def fcu_defaults_file(spec: VehicleSpec, directory: str) -> str:
@@ -90,6 +97,14 @@ def sim_argv(spec: VehicleSpec, hil: str | None) -> list[str]:
         a.append("--start-paused")
     if spec.truth:
         a += ["--truth-rate", "250"]
+    if spec.motor_model:
+        a += ["--motor-model", spec.motor_model]
+    for opt, v in (("--init-pos", spec.init_pos_ned_m), ("--init-vel", spec.init_vel_ned_m_s),
+                   ("--init-att", spec.init_attitude_deg), ("--init-rates", spec.init_rates_deg_s)):
+        if any(v):
+            a.append(opt + "=" + ",".join(repr(float(x)) for x in v))
+    if spec.world_file:
+        a += ["--world", spec.world_file]
     return a
 
 

@@ -169,3 +169,27 @@ def test_unknown_name_and_missing_file(tmp_path):
         load_airframe("nope")
     with pytest.raises(AirframeError, match="cannot read airframe file"):
         load_airframe(str(tmp_path / "absent.toml"))
+
+
+def test_ideal_motor_model_and_override():
+    import dataclasses
+
+    from fcuemu.sim.airframe import AirframeError, load_airframe, parse_airframe, with_motor_model
+    from fcuemu.sim.dynamics import Model
+
+    af = load_airframe("seed000")
+    assert Model(af).motor_lag and not Model(with_motor_model(af, "ideal")).motor_lag
+    assert with_motor_model(af, None) is af
+    with pytest.raises(AirframeError, match="no \\[motors.dc\\]"):
+        with_motor_model(af, "dc")
+    with pytest.raises(AirframeError, match="motor model"):
+        with_motor_model(af, "turbine")
+    import tomllib
+
+    raw = tomllib.loads(open(af.path, "rb").read().decode())
+    raw["motors"]["model"] = "ideal"
+    assert parse_airframe(raw).motor_model == "ideal"
+    raw["motors"]["model"] = "steam"
+    with pytest.raises(AirframeError, match='motors.model.*"ideal"'):
+        parse_airframe(raw)
+    assert dataclasses.replace(af, motor_model="ideal").motor_model == "ideal"

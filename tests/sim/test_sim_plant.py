@@ -118,3 +118,25 @@ def test_physics_dt_divides_control_step():
         p.set_rotor_speed_command([700.0, 650.0, 640.0, 660.0])
         p.step(1_000_000)
     assert max(abs(u - v) for u, v in zip(a.x[0:3], b.x[0:3])) < 1e-5
+
+
+def test_initial_state_in_flight():
+    import math
+
+    from fcuemu.sim.airframe import load_airframe, with_motor_model
+    from fcuemu.sim.plant import Plant, PlantConfig, initial_state_fields
+
+    af = with_motor_model(load_airframe("seed001"), "ideal")
+    p = Plant(af, PlantConfig(noise=False, **initial_state_fields((0, 0, -10), (1, 0, 0), (20, -10, 45), (300, 0, -300))))
+    tr = p.truth()
+    assert tr.pos_ned_m == (0.0, 0.0, -10.0) and tr.vel_ned_m_s == (1.0, 0.0, 0.0) and not tr.on_ground
+    assert tr.rates_frd_rad_s == pytest.approx((math.radians(300), 0.0, math.radians(-300)))
+    from fcuemu.tools.scenario.assertions import quat_to_euler
+
+    r, pch, y = quat_to_euler(*tr.q_wxyz)
+    assert (math.degrees(r), math.degrees(pch), math.degrees(y)) == pytest.approx((20, -10, 45))
+    s = p.sample_sensors()   # the accelerometer reads the thrust of hover rotors along body -z
+    assert s.accel_frd_m_s2[2] == pytest.approx(-9.80665, abs=0.3)
+    # on the ground: at rest, rotors still
+    q = Plant(af, PlantConfig(noise=False, **initial_state_fields((0, 0, 0), (0, 0, 0), (0, 0, 30), (0, 0, 0))))
+    assert q.on_ground and q.x[13] == 0.0

@@ -53,7 +53,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     s.add_argument("--mil-check", action="store_true", help="compare the linear step with a small MIL step per loop")
     s = sub.add_parser("open-loop", help="seed 001's open-loop study: rotor / voltage steps through the replay path")
     s.add_argument("--airframe", default="seed001")
-    s.add_argument("--motor-model", choices=("lag", "dc"), default=None, help="override the airframe's motor model")
+    s.add_argument("--motor-model", choices=("lag", "dc", "ideal"), default=None, help="override the airframe's motor model")
     s.add_argument("--delta", type=float, default=1.0, help="step size, %% of the hover rotor speed")
     s.add_argument("--duration", type=float, default=1.5, help="s after the step")
     s.add_argument("--report", default=None, metavar="DIR")
@@ -67,7 +67,7 @@ def _common(s) -> None:
                    help=f"one or more of {','.join(CONTROLLERS)} (comma-separated; pd = the law with "
                         f"{', '.join(INTEGRAL_PARAMS)} zeroed)")
     s.add_argument("--airframe", default="luukkonen")
-    s.add_argument("--motor-model", choices=("lag", "dc"), default=None, help="override the airframe's motor model")
+    s.add_argument("--motor-model", choices=("lag", "dc", "ideal"), default=None, help="override the airframe's motor model")
     s.add_argument("--params", default=None, metavar="FILE", help="a parameter file (fcuemu-params-1 JSON) on top")
     s.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="a parameter on top")
     s.add_argument("--report", default=None, metavar="DIR")

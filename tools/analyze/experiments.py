@@ -32,7 +32,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from fcuemu.fcu.control.attitude import euler_to_quat
 from fcuemu.fcu.control.chain import MODE_ANGLE_PID
 from fcuemu.fcu.topics import NAN, AttitudeSetpoint, TrajectorySetpoint
-from fcuemu.sim.airframe import Airframe, load_airframe
+from fcuemu.sim.airframe import Airframe, load_airframe, with_motor_model
 
 from ..mil import MilVehicle, f32
 from ..scenario.assertions import quat_to_euler
@@ -102,12 +102,7 @@ def set_params(registry, params: dict, relax: bool = True) -> list[str]:
 
 
 def resolve_airframe(name: str, motor_model: str | None = None) -> Airframe:
-    af = load_airframe(name)
-    if motor_model and motor_model != af.motor_model:
-        if motor_model == "dc" and af.dc_motor is None:
-            raise ValueError(f"airframe {af.name} has no [motors.dc] constants (seed001 has them)")
-        af = dataclasses.replace(af, motor_model=motor_model)
-    return af
+    return with_motor_model(load_airframe(name), motor_model)
 
 
 @dataclass

@@ -4,13 +4,20 @@
     description = "..."
     airframe = "luukkonen"          # stock name or a path
     controller = "pid"              # pid (PX4 cascade) | euler-pid | backstepping   (ATT_CTRL_MODE 0/1/2)
-    preset = ""                     # optional gain preset, e.g. "seed000" (backstepping c1..c6 of seed 000)
+    preset = ""                     # optional gain preset: "seed000" (usable backstepping c1..c6 of seed 000),
+                                    #   "seed000-table3" (its Table III as printed; needs motor_model = "ideal")
     duration_s = 25.0
     seed = 0
     home = [47.397742, 8.545594, 488.0]
     noise = true
     wind_ned_m_s = [0, 0, 0]
     gust_std_m_s = 0.0
+    motor_model = "ideal"           # optional: lag | dc | ideal (no motor dynamics) instead of the airframe's
+    initial_pos_ned_m = [0, 0, -10] # optional state at t = 0 (default: at rest on the ground at home);
+    initial_vel_ned_m_s = [0, 0, 0] #   above the ground the rotors start at hover speed
+    initial_attitude_deg = [0, 0, 0]        # roll, pitch, yaw
+    initial_rates_deg_s = [0, 0, 0]         # body p, q, r (FRD)
+    initial_rates_random_deg_s = 300.0      # added: uniform in +-this per axis, drawn from `seed`
     [params]                        # set before the first control step
     MPC_XY_VEL_MAX = 5.0
     [[events]]                      # applied at vehicle time t (rounded to the 4 ms period)
@@ -48,7 +55,9 @@ from dataclasses import dataclass, field
 
 BUILTIN_DIR = os.path.join(os.path.dirname(__file__), "builtin")
 PERIOD_US = 4000
-CONTROLLERS = {"pid": 0, "euler-pid": 1, "backstepping": 2}
+CONTROLLERS = {"pid": 0, "euler-pid": 1, "backstepping": 2, "seed001": 3}
+MOTOR_MODELS = ("lag", "dc", "ideal")
+INITIAL_KEYS = ("initial_pos_ned_m", "initial_vel_ned_m_s", "initial_attitude_deg", "initial_rates_deg_s")
 ACTIONS = {"arm", "disarm", "takeoff", "land", "rtl", "hold", "mode", "param", "offboard", "trajectory", "attitude",
            "offboard_stop", "goto", "mission", "mission_start", "wind", "fault"}
 ASSERT_KEYS = {"signal", "ref", "after_s", "before_s", "max_abs_error", "rmse_max", "max_deviation", "min", "max",
@@ -91,6 +100,11 @@ class Scenario:
     noise: bool = True
     wind_ned_m_s: tuple = (0.0, 0.0, 0.0)
     gust_std_m_s: float = 0.0
+    motor_model: str | None = None
+    initial_pos_ned_m: tuple = (0.0, 0.0, 0.0)
+    initial_vel_ned_m_s: tuple = (0.0, 0.0, 0.0)
+    initial_attitude_deg: tuple = (0.0, 0.0, 0.0)
+    initial_rates_deg_s: tuple = (0.0, 0.0, 0.0)
     params: dict = field(default_factory=dict)
     events: list = field(default_factory=list)
     assertions: list = field(default_factory=list)
@@ -102,16 +116,26 @@ class Scenario:
     def duration_us(self) -> int:
         return _to_period(self.duration_s)
 
+    def initial_state(self) -> dict:
+        """The state at t = 0 as sim.plant's PlantConfig fields (empty: at rest on the ground at home)."""
+        if not any(any(getattr(self, k)) for k in INITIAL_KEYS):
+            return {}
+        from fcuemu.sim.plant import initial_state_fields
+
+        return initial_state_fields(self.initial_pos_ned_m, self.initial_vel_ned_m_s, self.initial_attitude_deg,
+                                    self.initial_rates_deg_s)
+
     def all_params(self) -> dict:
         """Parameters to set before the first step: the controller choice, the preset, then [params]."""
         out = {"ATT_CTRL_MODE": CONTROLLERS[self.controller]}
         if self.preset:
-            from ..airframes import SEED000_PRESETS
+            from ..airframes import PRESETS
 
-            key = "backstepping" if self.controller == "backstepping" else self.controller
-            if self.preset != "seed000" or key not in SEED000_PRESETS:
-                raise ScenarioError(f"{self.name}: no preset {self.preset!r} for controller {self.controller}")
-            out.update(SEED000_PRESETS[key])
+            if self.controller not in PRESETS.get(self.preset, {}):
+                have = ", ".join(f"{n} ({', '.join(c)})" for n, c in PRESETS.items())
+                raise ScenarioError(f"{self.name}: no preset {self.preset!r} for controller {self.controller} "
+                                    f"(presets: {have})")
+            out.update(PRESETS[self.preset][self.controller])
         out.update(self.params)
         return out
 
@@ -145,7 +169,8 @@ def parse(raw: dict, path: str = "<scenario>") -> Scenario:
         raise ScenarioError(f"{path}: {msg}")
 
     known = {"name", "description", "airframe", "controller", "preset", "duration_s", "seed", "home", "noise",
-             "wind_ned_m_s", "gust_std_m_s", "params", "events", "assert", "tolerances"}
+             "wind_ned_m_s", "gust_std_m_s", "params", "events", "assert", "tolerances", "motor_model",
+             "initial_rates_random_deg_s", *INITIAL_KEYS}
     unknown = set(raw) - known
     if unknown:
         fail(f"unknown keys {sorted(unknown)}")
@@ -163,6 +188,7 @@ def parse(raw: dict, path: str = "<scenario>") -> Scenario:
                   path=path)
     if len(sc.home) != 3 or len(sc.wind_ned_m_s) != 3:
         fail("home and wind_ned_m_s need three numbers")
+    _initial_state(sc, raw, fail)
     if sc.duration_s <= 0:
         fail("duration_s must be positive")
     for i, ev in enumerate(raw.get("events", [])):
@@ -190,3 +216,34 @@ def parse(raw: dict, path: str = "<scenario>") -> Scenario:
                                        float(a["step_t"]) if "step_t" in a else None,
                                        a.get("name", ""), float(a.get("settle_band_pct", 2.0))))
     return sc
+
+
+def _initial_state(sc: Scenario, raw: dict, fail) -> None:
+    """motor_model and the initial_* keys, validated; the random rates drawn from the scenario's seed."""
+    if "motor_model" in raw:
+        if raw["motor_model"] not in MOTOR_MODELS:
+            fail(f"motor_model {raw['motor_model']!r}: expected one of {', '.join(MOTOR_MODELS)}")
+        sc.motor_model = raw["motor_model"]
+    for key in INITIAL_KEYS:
+        if key in raw:
+            v = raw[key]
+            if not (isinstance(v, list) and len(v) == 3 and all(_finite(x) for x in v)):
+                fail(f"{key} must be three finite numbers (got {v!r})")
+            setattr(sc, key, tuple(float(x) for x in v))
+    if sc.initial_pos_ned_m[2] > 0.0:
+        fail(f"initial_pos_ned_m: down = {sc.initial_pos_ned_m[2]} is below the ground (z > 0)")
+    roll, pitch, _ = sc.initial_attitude_deg
+    if not (-180.0 <= roll <= 180.0 and -90.0 < pitch < 90.0):
+        fail(f"initial_attitude_deg: roll in [-180, 180], pitch in (-90, 90) (got {roll}, {pitch})")
+    spread = raw.get("initial_rates_random_deg_s", 0.0)
+    if not (_finite(spread) and 0.0 <= spread <= 2000.0):
+        fail(f"initial_rates_random_deg_s must be a number in [0, 2000] (got {spread!r})")
+    if spread:
+        import numpy as np
+
+        draw = np.random.default_rng([sc.seed, 1]).uniform(-spread, spread, 3)  # 1: this draw's stream
+        sc.initial_rates_deg_s = tuple(r + float(d) for r, d in zip(sc.initial_rates_deg_s, draw))
+
+
+def _finite(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
