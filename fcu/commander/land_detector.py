@@ -4,7 +4,10 @@ Landed  = low collective thrust (below MPC_THR_MIN + 0.3 (MPC_THR_HOVER - MPC_TH
           "low throttle"), |vz| < LNDMC_Z_VEL_MAX, horizontal
 speed < LNDMC_XY_VEL_MAX, rotation < LNDMC_ROT_MAX, all for LNDMC_TRIG_TIME.
 In air  = armed and either climbing (vz < -LNDMC_Z_VEL_MAX / 2 with thrust above
-the low threshold) or 0.3 m above the height where we were last on the ground.
+the low threshold), 0.3 m above the height where we were last on the ground, or - thrust
+above the low threshold - moving as nothing on the ground moves: sinking faster than
+LNDMC_Z_VEL_MAX or turning faster than LNDMC_ROT_MAX (PX4: no ground contact without low
+thrust; a vehicle armed in flight is in the air at once).
 Disarmed is always landed.
 """
 
@@ -36,7 +39,10 @@ class LandDetector:
             if self.ground_z is None:
                 self.ground_z = z
             climbing = vd < -0.5 * p["LNDMC_Z_VEL_MAX"] and thrust > low_thrust
-            if climbing or (self.ground_z - z) > 0.3:
+            rot_max = math.radians(p["LNDMC_ROT_MAX"])
+            flying = thrust > low_thrust and (vd > p["LNDMC_Z_VEL_MAX"]
+                                              or any(abs(w) > rot_max for w in est.rates_frd_rad_s))
+            if climbing or flying or (self.ground_z - z) > 0.3:
                 self.landed = False
                 self.maybe_since_us = None
             return self.landed

@@ -10,7 +10,11 @@ horizontal plane, less the declination: it acts on yaw alone.
 Fast start: roll/pitch from the first accelerometer sample, yaw from the first magnetometer
 sample. Then ALIGN_S of alignment with a high correction gain (ALIGN_W) while the gyro bias is
 the running mean of the gyro, as long as the vehicle is static (else it stays 0 and is learnt
-after alignment); after that the configured weights.
+after alignment); after that the configured weights. A vehicle that starts turning faster than
+IN_FLIGHT_RATE (a start in flight: nothing on the ground turns so at power-up) gets no alignment:
+in flight the accelerometer reads the thrust, not gravity, so a high gain on it would pull the
+attitude to "level"; the configured weights (and ATT_ACC_COMP's GPS-measured acceleration) apply
+from the first sample.
 q is body -> NED, scalar first; R is its rotation matrix, kept in step with q.
 """
 
@@ -28,6 +32,7 @@ ALIGN_REF_S = 0.2    # ... and the attitude turns less than these from this time
 COS_STATIC_TILT = cos(radians(0.35))  # (about 5 sigma of the aligning tilt noise, sim's IMU)
 STATIC_YAW = radians(1.0)             # (about 5 sigma of the aligning yaw noise, sim's mag)
 TWO_PI = 2.0 * pi
+IN_FLIGHT_RATE = 0.5  # rad/s at the first sample: a start in flight, no alignment
 
 
 class AttitudeFilter:
@@ -70,16 +75,24 @@ class AttitudeFilter:
         self._kp_acc, self._kp_mag, self._ki = ALIGN_W, ALIGN_W, 0.0
 
     # -- initialisation -------------------------------------------------------------------------
-    def init(self, accel, mag) -> None:
-        """Roll/pitch from specific force (at rest it points up), yaw from `mag` if not None."""
+    def init(self, accel, mag, gyro=(0.0, 0.0, 0.0)) -> None:
+        """Roll/pitch from specific force (at rest it points up), yaw from `mag` if not None;
+        no alignment if `gyro` says the vehicle is turning fast (a start in flight)."""
         ax, ay, az = accel
         roll = atan2(-ay, -az)
         pitch = atan2(ax, sqrt(ay * ay + az * az))
         self._set_euler(roll, pitch, 0.0)
         self.initialised = True
-        self.aligning = True
-        self.align_left_s = ALIGN_S
-        self._kp_acc, self._kp_mag, self._ki = ALIGN_W, ALIGN_W, 0.0
+        gx, gy, gz = gyro
+        if gx * gx + gy * gy + gz * gz > IN_FLIGHT_RATE * IN_FLIGHT_RATE:
+            self.aligning = False
+            self._static = False
+            self.align_left_s = 0.0
+            self._kp_acc, self._kp_mag, self._ki = self._w_acc, self._w_mag, self._w_bias
+        else:
+            self.aligning = True
+            self.align_left_s = ALIGN_S
+            self._kp_acc, self._kp_mag, self._ki = ALIGN_W, ALIGN_W, 0.0
         if mag is not None:
             self.init_yaw(mag)
 

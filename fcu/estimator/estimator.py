@@ -101,7 +101,7 @@ class Estimator:
         self._t_us = t
         if t_prev is None:  # first sample: fast start
             mag = s.mag_frd_gauss if fu & MAG_BITS else None
-            att.init(s.accel_frd_m_s2, mag)
+            att.init(s.accel_frd_m_s2, mag, s.gyro_frd_rad_s)
             if mag is not None:
                 self._t_mag_us = t
             if fu & BARO_BITS:

@@ -3,7 +3,7 @@
 Signals, all aligned on the control step index:
   true state (sim): x y z vx vy vz p q r w1..w4 u1..u4 on_ground armed, and alt (= -z, height above
       the home plane), roll pitch yaw (rad, from the quaternion), speed_xy
-  estimate (fcu): est_x est_y est_z est_vx est_vy est_vz est_alt est_yaw
+  estimate (fcu): est_x est_y est_z est_vx est_vy est_vz est_alt est_roll est_pitch est_yaw
   setpoints (fcu): sp_x sp_y sp_z sp_vx sp_vy sp_vz sp_yaw thrust; any fcu column as fcu.<name>
   reference (the scenario's offboard setpoint / trajectory / attitude): ref_x ref_y ref_z ref_roll ref_pitch
       ref_yaw, ref_alt
@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-ANGLES = {"roll", "pitch", "yaw", "est_yaw", "sp_yaw", "ref_yaw", "ref_roll", "ref_pitch"}
+ANGLES = {"roll", "pitch", "yaw", "est_roll", "est_pitch", "est_yaw", "sp_yaw", "ref_yaw", "ref_roll", "ref_pitch"}
 
 
 def quat_to_euler(qw, qx, qy, qz):
@@ -40,7 +40,8 @@ def signals(run) -> dict:
     for c in ("x", "y", "z", "vx", "vy", "vz"):
         out[f"est_{c}"] = fcu[c][:n]
     out["est_alt"] = -fcu["z"][:n]
-    out["est_yaw"] = quat_to_euler(fcu["qw"][:n], fcu["qx"][:n], fcu["qy"][:n], fcu["qz"][:n])[2]
+    out["est_roll"], out["est_pitch"], out["est_yaw"] = quat_to_euler(fcu["qw"][:n], fcu["qx"][:n], fcu["qy"][:n],
+                                                                      fcu["qz"][:n])
     for c in ("sp_x", "sp_y", "sp_z", "sp_vx", "sp_vy", "sp_vz", "sp_yaw", "thrust"):
         out[c] = fcu[c][:n]
     for c, v in fcu.items():

@@ -152,3 +152,15 @@ def test_acc_comp_keeps_tilt_during_sustained_acceleration():
     with_comp, without = run(True), run(False)
     assert with_comp < 1.5
     assert without > 2.0 * with_comp
+
+
+def test_a_start_turning_fast_is_a_start_in_flight_without_alignment():
+    """In flight the accelerometer reads the thrust: no high-gain alignment on it, valid at once."""
+    spin = Trajectory(roll=Signal(0.0, 0.0, (0.3, 5.0, 0.0)))  # 1.5 rad/s at t = 0
+    est = Estimator(config(mag_decl_rad=decl_of(FIELD_NED)))
+    out = Synth(spin, Sensors(seed=2)).run(est, 1.0)
+    assert out[0][1].attitude_valid and est.status.attitude_ok
+    assert max(tilt_err_deg(e, tr) for tr, e in out) < 1.0  # the gyro carries it
+    still = Estimator(config(mag_decl_rad=decl_of(FIELD_NED)))
+    out = Synth(Trajectory.static(), Sensors(seed=2)).run(still, 0.2)
+    assert not out[-1][1].attitude_valid  # at rest: the usual alignment

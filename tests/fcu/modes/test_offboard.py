@@ -32,3 +32,13 @@ def test_without_a_setpoint_it_holds_where_it_entered(ctx):
 def test_freshness_is_vehicle_time():
     sp = OffboardSetpoint(1_000_000, 1, None)
     assert sp.fresh(1_400_000, 0.5) and not sp.fresh(1_600_000, 0.5) and not OffboardSetpoint().fresh(0, 1.0)
+
+
+def test_needs_a_local_position_only_for_trajectory_setpoints(ctx):
+    """PX4's offboard check: an attitude or rates stream flies without a position estimate."""
+    m = Offboard(ctx.ctx)
+    assert m.needs_local  # no stream yet
+    ctx.bus.offboard_setpoint = OffboardSetpoint(0, 1, TrajectorySetpoint(0, (1.0, 0.0, -5.0)))
+    assert m.needs_local
+    ctx.bus.offboard_setpoint = OffboardSetpoint(0, 2, AttitudeSetpoint(0, (1.0, 0.0, 0.0, 0.0), (0.0, 0.0, -0.5)))
+    assert not m.needs_local
