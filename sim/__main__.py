@@ -12,6 +12,8 @@ import time
 from fcuemu.iolib import argtypes as at
 from fcuemu.iolib.wire import HIL_BASE_PORT, MAX_INSTANCES
 
+from .airframe import MOTOR_MODELS
+
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--airframe", default="luukkonen", help="stock airframe name or a .toml file")
@@ -41,6 +43,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--gps-fix-delay", type=at.non_negative, default=0.0, help="seconds before GPS gets a 3D fix")
     p.add_argument("--truth-rate", type=at.number(0, 250), default=10.0,
                    help="HIL_STATE_QUATERNION rate, Hz (the fcu logs and relays it; --truth needs 250)")
+    p.add_argument("--motor-model", choices=MOTOR_MODELS, default=None,
+                   help="override the airframe's motor model (ideal: the rotor speed is the command)")
+    p.add_argument("--init-pos", type=at.ned, default="0,0,0", help="initial position N,E,D m (D < 0: in the air, rotors "
+                   "spinning at hover speed)")
+    p.add_argument("--init-vel", type=at.ned, default="0,0,0", help="initial velocity N,E,D m/s")
+    p.add_argument("--init-att", type=at.vector(("ROLL", "PITCH", "YAW")), default="0,0,0", help="initial attitude roll,pitch,yaw deg")
+    p.add_argument("--init-rates", type=at.vector(("P", "Q", "R")), default="0,0,0", help="initial body rates p,q,r deg/s (FRD)")
+    p.add_argument("--world", default=None, help="a world file (JSON: obstacles, range sensors, depth camera)")
 
 
 def emit(event: dict) -> None:
@@ -98,24 +108,26 @@ def main(argv=None) -> int:
 
 def run(args) -> int:
     signal.signal(signal.SIGTERM, _interrupt)
-    from .airframe import load_airframe
+    from .airframe import load_airframe, with_motor_model
     from .hilwire import STATE_LOG_COLUMNS
     from .link import SimLink
-    from .plant import Plant, PlantConfig
+    from .plant import Plant, PlantConfig, initial_state_fields
     from fcuemu.iolib.steplog import StepLog
 
     lat, lon, alt = args.home
     wind = args.wind
     if 4000 % args.physics_dt_us:
         return at.fail("sim", f"--physics-dt-us {args.physics_dt_us} does not divide the 4000 us control period")
+    pos, vel, att, rates = args.init_pos, args.init_vel, args.init_att, args.init_rates
     try:
-        airframe = load_airframe(args.airframe)
+        airframe = with_motor_model(load_airframe(args.airframe), args.motor_model)
     except (OSError, ValueError) as e:
         print(f"sim: {e}", file=sys.stderr)
         return 2
     cfg = PlantConfig(home_lat_deg=lat, home_lon_deg=lon, home_alt_m=alt, seed=args.seed,
                       noise=not args.no_noise, ground=True, wind_ned_m_s=wind, gust_std_m_s=args.gust_std,
-                      physics_dt_us=args.physics_dt_us, gps_fix_delay_s=args.gps_fix_delay)
+                      physics_dt_us=args.physics_dt_us, gps_fix_delay_s=args.gps_fix_delay,
+                      **initial_state_fields(pos, vel, att, rates))
     plant = Plant(airframe, cfg)
     try:
         transport, instance, _claim = open_link(args)

@@ -44,6 +44,9 @@ TUNABLE = {
     (2, "roll"): ("BS_C1", "BS_C2"),
     (2, "pitch"): ("BS_C3", "BS_C4"),
     (2, "yaw"): ("BS_C5", "BS_C6"),
+    (3, "roll"): ("ANG_KP", "ANG_KI", "ANG_KD"),   # one set for the three axes (controller.m)
+    (3, "pitch"): ("ANG_KP", "ANG_KI", "ANG_KD"),
+    (3, "yaw"): ("ANG_KP", "ANG_KI", "ANG_KD"),
     "z": ("MPC_Z_P", "MPC_Z_VEL_P_ACC", "MPC_Z_VEL_I_ACC"),
     "x": ("MPC_XY_P", "MPC_XY_VEL_P_ACC", "MPC_XY_VEL_I_ACC", "MPC_XY_VEL_D_ACC"),
     "y": ("MPC_XY_P", "MPC_XY_VEL_P_ACC", "MPC_XY_VEL_I_ACC", "MPC_XY_VEL_D_ACC"),
@@ -63,12 +66,12 @@ def tunable(axis: str, controller: str) -> tuple:
 
 def add_arguments(p) -> None:
     from fcuemu.iolib import argtypes as at
+    from fcuemu.sim.airframe import MOTOR_MODELS
 
     from .airframes import airframe_arg
 
     p.add_argument("--axis", required=True, choices=("roll", "pitch", "yaw", "z", "x", "y"))
-    p.add_argument("--controller", default="pid", choices=("pid", "pd", "euler-pid", "euler-pd", "backstepping"),
-                   help="pid, pd, euler-pid, euler-pd or backstepping")
+    p.add_argument("--controller", default="pid", help="pid, pd, euler-pid, euler-pd, backstepping, seed001-pid or seed001-pd")
     p.add_argument("--objective", choices=("itae", "ise"), default="itae")
     p.add_argument("--max-overshoot", type=at.non_negative, default=None, metavar="P", help="peak overshoot limit, %%")
     p.add_argument("--min-phase-margin", type=at.number(0, 180), default=None, metavar="DEG",
@@ -76,7 +79,7 @@ def add_arguments(p) -> None:
     p.add_argument("--budget", type=at.int_range(2, 100_000), default=60,
                    help="simulated steps the search may fly (default 60)")
     p.add_argument("--airframe", default="luukkonen", type=airframe_arg)
-    p.add_argument("--motor-model", choices=("lag", "dc"), default=None)
+    p.add_argument("--motor-model", choices=MOTOR_MODELS, default=None)
     p.add_argument("--size", type=at.number(), default=None,
                    help="step size (deg for angles, m for x/y/z); default as analyze step")
     p.add_argument("--settle", type=at.positive, default=None, help="s from the hold (new gains) to the step")

@@ -58,6 +58,12 @@ class VehicleSpec:
     state_dir: str | None = None
     clean_state: bool = False  # remove the state folder first: a new vehicle
     snapshot_dir: str | None = None  # snapshot slots, shared by sim and fcu (default: theirs per system id)
+    # The plant (scenarios): another motor model, the state at t = 0.
+    motor_model: str | None = None
+    init_pos_ned_m: tuple = (0.0, 0.0, 0.0)
+    init_vel_ned_m_s: tuple = (0.0, 0.0, 0.0)
+    init_attitude_deg: tuple = (0.0, 0.0, 0.0)
+    init_rates_deg_s: tuple = (0.0, 0.0, 0.0)
 
 
 def fcu_defaults_file(spec: VehicleSpec, directory: str) -> str:
@@ -97,6 +103,12 @@ def sim_argv(spec: VehicleSpec, hil: str | None) -> list[str]:
         a += ["--snapshot-dir", spec.snapshot_dir]
     if spec.truth:
         a += ["--truth-rate", "250"]
+    if spec.motor_model:
+        a += ["--motor-model", spec.motor_model]
+    for opt, v in (("--init-pos", spec.init_pos_ned_m), ("--init-vel", spec.init_vel_ned_m_s),
+                   ("--init-att", spec.init_attitude_deg), ("--init-rates", spec.init_rates_deg_s)):
+        if any(v):
+            a.append(opt + "=" + ",".join(repr(float(x)) for x in v))
     return a
 
 

@@ -22,9 +22,11 @@ import numpy as np
 
 from fcuemu.iolib import argtypes as at
 from fcuemu.iolib.args import parse_assignments
+from fcuemu.sim.airframe import MOTOR_MODELS
 
 from ..airframes import airframe_arg
-from .experiments import AXES, AXIS_DEFAULTS, CONTROLLERS, INTEGRAL_PARAMS, StepConfig, resolve_airframe, run_step
+from .experiments import (AXES, AXIS_DEFAULTS, CONTROLLERS, INTEGRAL_PARAMS, StepConfig, check_pd_params,
+                          resolve_airframe, run_step)
 from .report import Report, fmt_complex, pyplot
 
 DEFAULT_CONTROLLERS = "pid,pd,euler-pid,euler-pd,backstepping"
@@ -54,7 +56,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     s.add_argument("--mil-check", action="store_true", help="compare the linear step with a small MIL step per loop")
     s = sub.add_parser("open-loop", help="seed 001's open-loop study: rotor / voltage steps through the replay path")
     s.add_argument("--airframe", default="seed001", type=airframe_arg)
-    s.add_argument("--motor-model", choices=("lag", "dc"), default=None, help="override the airframe's motor model")
+    s.add_argument("--motor-model", choices=MOTOR_MODELS, default=None, help="override the airframe's motor model")
     s.add_argument("--delta", type=at.number(0, 100, lo_open=True), default=1.0,
                    help="step size, %% of the hover rotor speed")
     s.add_argument("--duration", type=at.number(0, 600, lo_open=True), default=1.5, help="s after the step")
@@ -69,7 +71,7 @@ def _common(s) -> None:
                    help=f"one or more of {','.join(CONTROLLERS)} (comma-separated; pd = the law with "
                         f"{', '.join(INTEGRAL_PARAMS)} zeroed)")
     s.add_argument("--airframe", default="luukkonen", type=airframe_arg)
-    s.add_argument("--motor-model", choices=("lag", "dc"), default=None, help="override the airframe's motor model")
+    s.add_argument("--motor-model", choices=MOTOR_MODELS, default=None, help="override the airframe's motor model")
     s.add_argument("--params", default=None, metavar="FILE", type=at.existing_file("parameter file"),
                    help="a parameter file (fcuemu-params-1 JSON) on top")
     s.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="a parameter on top")
@@ -149,6 +151,8 @@ def run_step_cmd(args) -> int:
     ctrls = _list(args.controller, tuple(CONTROLLERS), "controller")
     wind, torque = _vec3(args.wind, "--wind"), _vec3(args.torque, "--torque")
     extra = extra_params(args)
+    for c in ctrls:
+        check_pd_params(c, extra)
     name = "analyze-step-" + "-".join(axes)
     rep = Report(_report_dir(args, name), f"fcuemu analyze step: {', '.join(axes)} on {args.airframe}")
     dist = []
@@ -177,6 +181,9 @@ def run_step_cmd(args) -> int:
         relaxed = sorted({n for r in results for n in r.relaxed})
         if relaxed:
             rep.text(f"Outside PX4's range in this analysis only: {', '.join(relaxed)}.")
+        for r in results:
+            if not r.ok:
+                rep.text(f"{r.config.controller}: not ok: {r.note}.")
         lin = {}
         if not args.no_linear and axis in ("roll", "pitch", "yaw", "z"):
             from .linear import build_loop
@@ -220,13 +227,16 @@ def _dominant(poles_s) -> str:
     p = max(ps, key=lambda v: v.real)
     wn = abs(p)
     zeta = -p.real / wn if wn > 0 else 1.0
-    return f"{fmt_complex(p)} (wn {wn:.3g}, zeta {zeta:.2f})"
+    # (margins of a loop that closes unstable say nothing: the pole does)
+    return f"{fmt_complex(p)} (wn {wn:.3g}, zeta {zeta:.2f})" + (" UNSTABLE" if p.real > 1e-6 else "")
 
 
 def run_linear_cmd(args) -> int:
     axes = _list(args.axis, ("roll", "pitch", "yaw", "z"), "axis")  # the options first: scipy takes seconds
     ctrls = _list(args.controller, tuple(CONTROLLERS), "controller")
     extra = extra_params(args)
+    for c in ctrls:
+        check_pd_params(c, extra)
 
     from .linear import analyse_axis
     from .linear_plant import analytic_plant, firmware_params, linearise_plant

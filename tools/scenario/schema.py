@@ -16,7 +16,6 @@ NONNEG = s.Num(0)
 POS = s.Num(0, lo_open=True)
 VEC3 = s.Vec(3)
 HOME = s.Vec(3)  # components checked in `check` (latitude, longitude, altitude)
-CONTROLLERS = ("pid", "euler-pid", "backstepping")
 MISSION_CMDS = ("takeoff", "waypoint", "loiter", "land", "rtl", "speed")
 TRAJECTORY_NAMES = ("seed000", "circle")
 
@@ -58,14 +57,17 @@ TOLERANCE = s.Table({"abs": NONNEG, "rel": NONNEG})
 
 def scenario_schema() -> s.Table:
     from ..pil.compare import GROUPS
+    from ..airframes import PRESETS
+    from .format import CONTROLLERS, INITIAL_KEYS, MOTOR_MODELS
 
     return s.Table({
-        "name": s.Str(), "description": s.Str(), "airframe": s.Str(nonempty=True), "controller": s.Str(CONTROLLERS),
-        "preset": s.Str(("", "seed000")), "duration_s": s.Num(0, 86_400, lo_open=True),
+        "name": s.Str(), "description": s.Str(), "airframe": s.Str(nonempty=True), "controller": s.Str(tuple(CONTROLLERS)),
+        "preset": s.Str(("", *PRESETS)), "duration_s": s.Num(0, 86_400, lo_open=True),
         "seed": s.Num(0, 2**63 - 1, integer=True), "home": HOME, "noise": s.Bool(), "wind_ned_m_s": VEC3,
         "gust_std_m_s": NONNEG, "params": s.Table({}, extra=NUM), "events": s.List(EVENTS),
         "assert": s.List(ASSERTION), "tolerances": s.Table({g: TOLERANCE for g in GROUPS}),
-        "start_from": s.Str(nonempty=True),
+        "start_from": s.Str(nonempty=True), "motor_model": s.Str(MOTOR_MODELS),
+        **{k: VEC3 for k in INITIAL_KEYS}, "initial_rates_random_deg_s": s.Num(0, 2000),
     })
 
 
