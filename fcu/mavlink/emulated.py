@@ -57,8 +57,9 @@ class EmulatedTransport:
         for frame in self._down_seg.frames(data):
             offer(frame)
 
-    def recv(self) -> bytes:
-        data = self.inner.recv()
+    def recv(self, max_bytes: int | None = None) -> bytes:
+        """Hand what arrived to the radio model (it delivers in vehicle time, through `pump`)."""
+        data = self.inner.recv() if max_bytes is None else self.inner.recv(max_bytes)
         if data:
             self.emu.offer_up(self._seg.frames(data))
         return b""
@@ -77,4 +78,6 @@ class EmulatedTransport:
         self.inner.close()
 
     def __getattr__(self, name):  # clients, baud, device ... of the real transport
+        if name.startswith("recv"):  # every read goes through the radio model (`recv`, then `pump`)
+            raise AttributeError(name)
         return getattr(self.inner, name)

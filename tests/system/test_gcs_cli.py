@@ -83,7 +83,8 @@ def test_gcs_no_vehicle_exits_2_with_a_clear_message(tmp_path):
 def test_gcs_usage_error_exits_64(tmp_path):
     p = subprocess.run([sys.executable, "-m", "fcuemu.groundstation", "takeoff", "high"], capture_output=True, text=True,
                        timeout=30)
-    assert p.returncode == 64 and "invalid float value" in p.stderr
+    assert p.returncode == 64 and "gcs takeoff: argument alt: 'high' is not a number" in p.stderr
+    assert p.stderr.count("\n") == 1 and "Traceback" not in p.stderr
 
 
 def test_gcs_status_link_and_json(vehicle_factory, tmp_path):

@@ -77,6 +77,32 @@ def test_endpoint_url_carries_a_spec_and_a_bad_spec_opens_nothing():
         Endpoint.open("y", "udpin:127.0.0.1:0;lossy", 1)
 
 
+def test_an_emulated_link_is_read_only_through_its_radio():
+    """A datagram endpoint reads a plain socket directly (recv_nowait); an emulated one must not: what
+    arrives goes to the radio model and reaches the vehicle when it is due (a link that is down drops it)."""
+    import socket
+    import time
+
+    ep = Endpoint.open("x", "udpin:127.0.0.1:0;ideal", 1)
+    clock = Clock()
+    ep.transport = EmulatedTransport(ep.transport, LinkEmulator("x", ep.link_spec, 0, clock))  # as links.py does
+    ep.datagram = True
+    tx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        frame = m.MAVLink_heartbeat_message(6, 8, 0, 0, 4, 3).pack(m.MAVLink(None, srcSystem=255, srcComponent=190))
+        tx.sendto(frame, ("127.0.0.1", ep.transport.port))
+        deadline = time.monotonic() + 5.0
+        while not ep.transport.emu.up.stats["offered"]:
+            assert ep.poll() == [], "read past the radio"
+            assert time.monotonic() < deadline, "the datagram never reached the radio"
+            time.sleep(0.01)
+        clock.t = 10 * TICK
+        assert ep.transport.pump(clock.t) == frame
+    finally:
+        tx.close()
+        ep.close()
+
+
 # -- bandwidth and the transmit buffer -----------------------------------------------------------------------
 def test_bandwidth_is_the_baud_rate_and_a_full_buffer_drops():
     clock = Clock()
