@@ -73,6 +73,7 @@ class SimCommands:
                 self.plant.set_failure(unit, instance, ftype)
             except FailureError as e:
                 return mavlink.MAV_RESULT_UNSUPPORTED if e.unsupported else mavlink.MAV_RESULT_DENIED
+            return mavlink.MAV_RESULT_ACCEPTED
         if kind == DISTURB_POSE:
             if math.isnan(m.param2):
                 self.plant.hold_pose(None)

@@ -228,7 +228,10 @@ def run(args) -> int:
     from .analyze.report import Report, pyplot
 
     if args.controller not in CONTROLLERS:
-        print(f"fcuemu tune: unknown controller {args.controller!r} (one of {', '.join(CONTROLLERS)})", file=sys.stderr)
+        from fcuemu.iolib.argtypes import suggest
+
+        print(f"fcuemu tune: --controller: unknown controller {args.controller!r}{suggest(args.controller, CONTROLLERS)} "
+              f"(one of {', '.join(CONTROLLERS)})", file=sys.stderr)
         return 2
     angle = args.axis in ("roll", "pitch", "yaw")
     size = None if args.size is None else (math.radians(args.size) if angle else args.size)

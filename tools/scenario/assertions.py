@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+REF_AXES = ("x", "y", "z", "roll", "pitch", "yaw")  # a run's reference: ref_x ... ref_yaw
 ANGLES = {"roll", "pitch", "yaw", "est_roll", "est_pitch", "est_yaw", "sp_yaw", "ref_yaw", "ref_roll", "ref_pitch"}
 
 

@@ -66,11 +66,10 @@ from dataclasses import dataclass, field
 
 from fcuemu.iolib.argtypes import InputError
 
+from .schema import CONTROLLERS, INITIAL_KEYS
+
 BUILTIN_DIR = os.path.join(os.path.dirname(__file__), "builtin")
 PERIOD_US = 4000
-CONTROLLERS = {"pid": 0, "euler-pid": 1, "backstepping": 2, "seed001": 3}
-MOTOR_MODELS = ("lag", "dc", "ideal")
-INITIAL_KEYS = ("initial_pos_ned_m", "initial_vel_ned_m_s", "initial_attitude_deg", "initial_rates_deg_s")
 ACTIONS = {"arm", "disarm", "takeoff", "land", "rtl", "hold", "mode", "param", "offboard", "trajectory", "attitude",
            "offboard_stop", "goto", "mission", "mission_start", "wind", "fault"}
 ASSERT_KEYS = {"signal", "ref", "after_s", "before_s", "max_abs_error", "rmse_max", "max_deviation", "min", "max",
@@ -226,7 +225,7 @@ def parse(raw: dict, path: str = "<scenario>") -> Scenario:
 
     from fcuemu.iolib.schema import SchemaError
 
-    from .schema import check
+    from .schema import check  # (ranges need the firmware's definitions: loaded on use)
 
     try:
         raw = check(raw, path)  # every key, type and range; parameters against the firmware's definitions

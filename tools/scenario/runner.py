@@ -19,12 +19,12 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from fcuemu.iolib.wire import FAILURE_TYPES, FAILURE_UNITS, FAULTS, PX4_MODES
 
+from .assertions import REF_AXES
 from .format import Scenario, ScenarioError
 from .trajectories import TRAJECTORIES
 
 STREAM_PERIOD_US = 100_000  # offboard setpoints at 10 Hz (vehicle time)
 STREAMING = ("offboard", "trajectory", "attitude")  # actions whose setpoint is re-sent until replaced
-REF_AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 NAN = math.nan
 _EARTH_R = 6378137.0
 # SET_POSITION_TARGET_LOCAL_NED type_mask: ignore acceleration and yaw rate; position + velocity + yaw used.

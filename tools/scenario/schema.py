@@ -11,6 +11,8 @@ from fcuemu.iolib import schema as s
 from fcuemu.iolib.argtypes import suggest
 from fcuemu.iolib.wire import FAILURE_TYPES, FAILURE_UNITS, FAULTS, PX4_MODES
 
+CONTROLLERS = {"pid": 0, "euler-pid": 1, "backstepping": 2, "seed001": 3}  # -> ATT_CTRL_MODE
+INITIAL_KEYS = ("initial_pos_ned_m", "initial_vel_ned_m_s", "initial_attitude_deg", "initial_rates_deg_s")
 NUM = s.Num()
 NONNEG = s.Num(0)
 POS = s.Num(0, lo_open=True)
@@ -57,8 +59,9 @@ TOLERANCE = s.Table({"abs": NONNEG, "rel": NONNEG})
 
 def scenario_schema() -> s.Table:
     from ..pil.compare import GROUPS
+    from fcuemu.sim.airframe import MOTOR_MODELS
+
     from ..airframes import PRESETS
-    from .format import CONTROLLERS, INITIAL_KEYS, MOTOR_MODELS
 
     return s.Table({
         "name": s.Str(), "description": s.Str(), "airframe": s.Str(nonempty=True), "controller": s.Str(tuple(CONTROLLERS)),
@@ -119,16 +122,21 @@ def check_params(values: dict, where: str) -> dict:
 
 
 def signal_names() -> set:
-    """Every signal an assertion or metric can name (tools/scenario/assertions.py)."""
+    """Every signal an assertion or metric can name: those assertions.signals makes of a run with the
+    step logs' columns (so the names are the ones a run has, by construction)."""
+    from types import SimpleNamespace
+
+    import numpy as np
+
     from fcuemu.fcu.core import Firmware
     from fcuemu.sim.hilwire import STATE_LOG_COLUMNS
 
-    names = {c for c in STATE_LOG_COLUMNS if c != "t_us"} | {"t", "alt", "roll", "pitch", "yaw", "speed_xy"}
-    names |= {f"est_{c}" for c in ("x", "y", "z", "vx", "vy", "vz", "alt", "yaw")}
-    names |= {"sp_x", "sp_y", "sp_z", "sp_vx", "sp_vy", "sp_vz", "sp_yaw", "thrust"}
-    names |= {f"fcu.{c}" for c in Firmware.LOG_COLUMNS}
-    names |= {f"ref_{c}" for c in ("x", "y", "z", "roll", "pitch", "yaw", "alt")}
-    return names
+    from .assertions import REF_AXES, signals
+
+    row = np.zeros(1)
+    run = SimpleNamespace(sim={c: row for c in STATE_LOG_COLUMNS}, fcu={c: row for c in Firmware.LOG_COLUMNS},
+                          ref={f"ref_{k}": row for k in REF_AXES})
+    return set(signals(run))
 
 
 _SIGNALS: set | None = None
