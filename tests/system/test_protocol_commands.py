@@ -99,8 +99,12 @@ def test_message_requests_intervals_and_services(vehicle_factory):
     v = vehicle_factory(speed=1.0)
     link = Link(v.link_port("extra0"))
     link.wait_armable()
-    # REQUEST_MESSAGE works for every message the vehicle can send.
+    # REQUEST_MESSAGE works for every message the vehicle can send; one that describes a state the
+    # vehicle is not in (an orbit: ORBIT_EXECUTION_STATUS) is refused for now (TEMPORARILY_REJECTED).
     for name, msg_id in sorted(MSG_IDS.items()):
+        if name == "ORBIT_EXECUTION_STATUS":
+            assert link.request(msg_id, "none")[0].result == TEMP
+            continue
         ack, msg = link.request(msg_id, name)
         assert ack.result == ACCEPTED and msg is not None, name
     ack, av = link.request(m.MAVLINK_MSG_ID_AUTOPILOT_VERSION, "AUTOPILOT_VERSION")

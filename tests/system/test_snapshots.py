@@ -21,6 +21,16 @@ def _bytes(d):
     return {name: open(os.path.join(d, name), "rb").read() for name in LOGS}
 
 
+def _records(d):
+    """Each log's columns and record bytes: all but the header's meta, which names the system id
+    (two vehicles started side by side may get different instances)."""
+    out = {}
+    for name, data in _bytes(d).items():
+        end = data.index(b"\n") + 1
+        out[name] = (json.loads(data[:end])["columns"], data[end:])
+    return out
+
+
 def _rows(data: bytes):
     """The records of a step log (after its header line), as bytes per row."""
     end = data.index(b"\n") + 1
@@ -37,6 +47,7 @@ def test_snapshot_restore_continue_is_byte_identical(tmp_path, link):
     finally:
         a.stop()
     uninterrupted = _bytes(tmp_path / "a")
+    uninterrupted_records = _records(tmp_path / "a")
     b = PilDriver(SCENARIO, link=link, log_dir=str(tmp_path / "b"))
     try:
         done = set()
@@ -50,7 +61,7 @@ def test_snapshot_restore_continue_is_byte_identical(tmp_path, link):
             assert b.v.truth() == end_truth, t
     finally:
         b.stop()
-    assert _bytes(tmp_path / "b") == uninterrupted  # the whole history as it now stands
+    assert _records(tmp_path / "b") == uninterrupted_records  # the whole history as it now stands
     c = PilDriver(SCENARIO, link=link, log_dir=str(tmp_path / "c"))  # a fresh vehicle from a file
     try:
         t = SNAPSHOT_TIMES_US[1]

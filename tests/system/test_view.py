@@ -75,9 +75,9 @@ def flown(tmp_path_factory):
                 v.run_for(1.0)
                 assert _until(lambda: (link.decoder.latest("pos_ned_m") or (0,))[0] >= v.time_s - 0.05), \
                     f"the live view is behind at {v.time_s} s"
+                newest = link.decoder.latest("pos_ned_m")  # (a newer one may still arrive while it draws)
                 drew = pub.frame()
-                out["samples"].append((v.time_s, drew, link.decoder.latest("pos_ned_m"), v.estimate()["pos_ned_m"],
-                                       dict(pub.last)))
+                out["samples"].append((v.time_s, drew, newest, v.estimate()["pos_ned_m"], dict(pub.last)))
             out["mission"] = _until(lambda: len(link.decoder.mission_items()) == 2, 10.0) and \
                 link.decoder.mission_items()
             rec.flush()
@@ -102,10 +102,11 @@ def flown(tmp_path_factory):
 def test_the_live_view_follows_the_lockstep_vehicle_as_it_climbs(flown):
     samples = flown["samples"]
     assert all(drew for _, drew, *_ in samples)  # every second of vehicle time brought a new frame
-    for t_s, _, (live_t, live_pos), est_pos, drawn in samples:
-        assert abs(live_t - t_s) < 0.05 and drawn["t_s"] == live_t
-        assert np.allclose(live_pos, est_pos, atol=0.05)  # the vehicle's own estimate, as drawn
-        assert drawn["pos_ned_m"] == tuple(live_pos)
+    for t_s, _, (live_t, _pos), est_pos, drawn in samples:
+        assert abs(live_t - t_s) < 0.05 and t_s >= drawn["t_s"] >= live_t  # it drew the newest state it had
+        # the vehicle's own estimate, as drawn: the newest LOCAL_POSITION_NED is up to one stream period
+        # older than the vehicle's time (< 0.05 s, at no more than 5 m/s)
+        assert np.allclose(drawn["pos_ned_m"], est_pos, atol=0.05 + 5.0 * abs(drawn["t_s"] - t_s))
     ups = [-p[2] for _, _, (_, p), _, _ in samples]
     assert ups[0] < 1.5 and max(ups) > 3.5  # it climbed to the takeoff altitude ...
     assert ups.index(max(ups)) > 0 and all(b > a - 0.3 for a, b in zip(ups[:4], ups[1:5]))  # ... in the view
