@@ -26,6 +26,7 @@ import sys
 import time
 
 from fcuemu.iolib.args import parse_assignments
+from fcuemu.iolib.argtypes import quiet_stdout
 from fcuemu.iolib.snapshot import default_snapshot_dir, ensure_snapshot_dir
 from fcuemu.iolib.fast import Decoder, Encoder
 from fcuemu.iolib.spin import SpinGovernor
@@ -75,12 +76,7 @@ def emit(event: dict) -> None:
         sys.stdout.write("@fcuemu " + json.dumps(event) + "\n")
         sys.stdout.flush()
     except (BrokenPipeError, ValueError):
-        try:  # no later write, nor the flush at exit, may fail again
-            devnull = os.open(os.devnull, os.O_WRONLY)
-            os.dup2(devnull, sys.stdout.fileno())
-            os.close(devnull)
-        except (OSError, ValueError):
-            pass
+        quiet_stdout()
 
 
 class JitterStats:

@@ -278,12 +278,7 @@ def main(argv=None) -> int:
         sys.stderr.write("gcs: interrupted\n")
         return EXIT_INTERRUPTED
     except BrokenPipeError:  # `gcs param list | head`: the reader is gone, nothing more to say
-        try:
-            devnull = os.open(os.devnull, os.O_WRONLY)
-            os.dup2(devnull, sys.stdout.fileno())
-            os.close(devnull)
-        except (OSError, ValueError):
-            pass
+        at.quiet_stdout()
         return EXIT_BROKEN_PIPE
 
 

@@ -247,3 +247,14 @@ def fail(prog: str, message: str, code: int = 2) -> int:
     sys.stderr.write(f"{prog}: {' '.join(str(message).split())}\n")
     sys.stderr.flush()
     return code
+
+
+def quiet_stdout() -> None:
+    """stdout's reader went away (a closed pipe): point stdout at /dev/null, so no later write, nor
+    the flush at exit, fails again."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError):
+        pass

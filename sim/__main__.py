@@ -50,7 +50,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--init-vel", type=at.ned, default="0,0,0", help="initial velocity N,E,D m/s")
     p.add_argument("--init-att", type=at.vector(("ROLL", "PITCH", "YAW")), default="0,0,0", help="initial attitude roll,pitch,yaw deg")
     p.add_argument("--init-rates", type=at.vector(("P", "Q", "R")), default="0,0,0", help="initial body rates p,q,r deg/s (FRD)")
-    p.add_argument("--world", default=None, help="a world file (JSON: obstacles, range sensors, depth camera)")
 
 
 def emit(event: dict) -> None:
@@ -60,17 +59,7 @@ def emit(event: dict) -> None:
         sys.stdout.write("@fcuemu " + json.dumps(event) + "\n")
         sys.stdout.flush()
     except (BrokenPipeError, ValueError):
-        quiet_stdout()
-
-
-def quiet_stdout() -> None:
-    """stdout's reader is gone: point it at /dev/null, so no later write (or the flush at exit) fails."""
-    try:
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())
-        os.close(devnull)
-    except (OSError, ValueError):
-        pass
+        at.quiet_stdout()
 
 
 def open_link(args):

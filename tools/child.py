@@ -13,6 +13,8 @@ import os
 import signal
 import sys
 
+from fcuemu.iolib.argtypes import quiet_stdout
+
 
 def die_with_parent() -> None:
     expected = os.environ.get("FCUEMU_PARENT_PID")
@@ -52,17 +54,8 @@ def main() -> int:
     except KeyboardInterrupt:  # stopped (SIGTERM raised as an interrupt) in the middle of something
         return 0
     except BrokenPipeError:  # the launcher, reading our stdout, went first
-        _quiet_stdout()
+        quiet_stdout()
         return 0
-
-
-def _quiet_stdout() -> None:
-    try:
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())
-        os.close(devnull)
-    except (OSError, ValueError):
-        pass
 
 
 if __name__ == "__main__":

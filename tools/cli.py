@@ -19,7 +19,7 @@ import importlib.util
 import os
 import sys
 
-from fcuemu.iolib.argtypes import InputError, Parser, fail
+from fcuemu.iolib.argtypes import InputError, Parser, fail, quiet_stdout
 
 # name -> (module, one-line help)
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
@@ -79,7 +79,7 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         return EXIT_INTERRUPTED
     except BrokenPipeError:
-        _quiet_stdout()
+        quiet_stdout()
         return EXIT_BROKEN_PIPE
 
 
@@ -105,16 +105,6 @@ def _main(argv: list[str]) -> int:
         if isinstance(e.code, str):
             return fail(f"fcuemu {args.command}", e.code.removeprefix(f"fcuemu {args.command}: "), EXIT_USAGE)
         return int(e.code or 0)
-
-
-def _quiet_stdout() -> None:
-    """stdout's reader went away: point stdout at /dev/null so the exit-time flush says nothing."""
-    try:
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())
-        os.close(devnull)
-    except (OSError, ValueError):
-        pass
 
 
 if __name__ == "__main__":
