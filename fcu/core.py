@@ -120,6 +120,10 @@ class Firmware:
     def on_truth(self, m) -> None:
         self.bus.truth = m
 
+    def on_obstacle_distance(self, od) -> None:
+        """The range sensor's sectors (topics.ObstacleDistance), stamped by the simulator."""
+        self.bus.obstacle_distance = od
+
     def set_manual(self, mc) -> None:
         if self.link_failures.rc_signal_lost:  # (failure rc_signal off) the receiver hears nothing
             return

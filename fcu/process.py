@@ -36,7 +36,7 @@ from fcuemu.iolib.wire import API_BASE_PORT, GCS_PORT, HIL_BASE_PORT, SIM_COMMAN
 from .core import Firmware
 from .mavlink.dialect import mavlink
 from .mavlink.endpoint import Endpoint
-from .mavlink.hil import battery_from_hil, gps_from_hil, sensor_from_fields, sensor_from_hil
+from .mavlink.hil import battery_from_hil, gps_from_hil, obstacle_from_hil, sensor_from_fields, sensor_from_hil
 from .mavlink.linkspec import LinkConfig
 from .mavlink.snapshots import SnapshotService
 from .mavlink.vehicle import VehicleInterface
@@ -275,6 +275,8 @@ class FcuProcess:
                 self.vehicle.on_truth(m)
             elif mid == mavlink.MAVLINK_MSG_ID_BATTERY_STATUS:
                 fw.on_battery(battery_from_hil(m))
+            elif mid == mavlink.MAVLINK_MSG_ID_OBSTACLE_DISTANCE:
+                fw.on_obstacle_distance(obstacle_from_hil(m))
             elif mid == mavlink.MAVLINK_MSG_ID_COMMAND_ACK:
                 if m.command in SIM_COMMANDS:
                     self.vehicle.on_sim_ack(m)

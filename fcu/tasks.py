@@ -68,7 +68,7 @@ TASKS: tuple[TaskSpec, ...] = (
     TaskSpec("telemetry", CONTROL_HZ, 300,
              ("estimate", "gps", "battery", "home", "vehicle_status", "trajectory_setpoint", "attitude_setpoint",
               "rates_setpoint", "torque_setpoint", "actuator_outputs", "sensor", "sensor_combined", "estimator_status",
-              "geofence_status", "orbit_status"), (), SHELL,
+              "geofence_status", "orbit_status", "obstacle_distance"), (), SHELL,
              doc="streams at each link's rates, events as STATUSTEXT, mission and parameter protocol timers"),
     TaskSpec("link_emu", CONTROL_HZ, 150, (), (), SHELL, optional=True,
              doc="advances the emulated radio links to vehicle time"),

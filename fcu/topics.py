@@ -318,6 +318,26 @@ class AllocatorStatus:
     actuator_saturation: tuple[int, ...] = ()       # per motor: +1 upper, -1 lower, 0 none
 
 
+@dataclass(frozen=True, slots=True)
+class ObstacleDistance:
+    """PX4 obstacle_distance: a range sensor's sectors (OBSTACLE_DISTANCE from the simulator), body FRD.
+    distances_cm: 72 entries, max_distance_cm + 1 = nothing in range, 65535 = no sector there;
+    sector i looks at angle_offset_deg + i * increment_deg from the nose (positive to the right)."""
+
+    time_us: int = -1
+    sensor_type: int = 0
+    distances_cm: tuple = ()
+    increment_deg: float = 0.0
+    min_distance_cm: int = 0
+    max_distance_cm: int = 0
+    angle_offset_deg: float = 0.0
+    frame: int = 0
+
+    @property
+    def valid(self) -> bool:
+        return self.time_us >= 0
+
+
 IDLE_OUTPUTS = ActuatorOutputs(0, (0.0, 0.0, 0.0, 0.0), False)
 
 
@@ -327,7 +347,7 @@ class Bus:
     __slots__ = ("sensor", "sensor_combined", "sensor_times", "gps", "truth", "manual_control", "offboard_setpoint",
                  "follow_target", "estimate", "estimator_status", "battery", "home", "vehicle_status",
                  "geofence_status", "control_mode", "trajectory_setpoint", "attitude_setpoint", "takeoff_status",
-                 "torque_setpoint", "rates_setpoint", "actuator_outputs", "orbit_status")
+                 "torque_setpoint", "rates_setpoint", "actuator_outputs", "orbit_status", "obstacle_distance")
 
     def __init__(self):
         self.sensor: SensorSample | None = None
@@ -352,3 +372,4 @@ class Bus:
         self.rates_setpoint: RatesSetpoint | None = None  # what the attitude law asks of the rate loop
         self.actuator_outputs = IDLE_OUTPUTS
         self.orbit_status = OrbitStatus()  # what the orbit mode flies (ORBIT_EXECUTION_STATUS)
+        self.obstacle_distance = ObstacleDistance()  # the range sensor (OBSTACLE_DISTANCE from the simulator)

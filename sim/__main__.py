@@ -50,7 +50,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--init-vel", type=at.ned, default="0,0,0", help="initial velocity N,E,D m/s")
     p.add_argument("--init-att", type=at.vector(("ROLL", "PITCH", "YAW")), default="0,0,0", help="initial attitude roll,pitch,yaw deg")
     p.add_argument("--init-rates", type=at.vector(("P", "Q", "R")), default="0,0,0", help="initial body rates p,q,r deg/s (FRD)")
-    p.add_argument("--world", default=None, help="a world file (JSON: obstacles, range sensors, depth camera)")
+    p.add_argument("--world", default=None, help="obstacles and the range sensor (sim/world.py): a .json / .toml "
+                   "file or a JSON document ('{\"obstacles\": [...]}')")
 
 
 def emit(event: dict) -> None:
@@ -124,10 +125,18 @@ def run(args) -> int:
     except (OSError, ValueError) as e:
         print(f"sim: {e}", file=sys.stderr)
         return 2
+    world = None
+    if args.world is not None:
+        from .world import WorldError, load_world
+
+        try:
+            world = load_world(args.world)
+        except WorldError as e:
+            return at.fail("sim", str(e))
     cfg = PlantConfig(home_lat_deg=lat, home_lon_deg=lon, home_alt_m=alt, seed=args.seed,
                       noise=not args.no_noise, ground=True, wind_ned_m_s=wind, gust_std_m_s=args.gust_std,
                       physics_dt_us=args.physics_dt_us, gps_fix_delay_s=args.gps_fix_delay,
-                      **initial_state_fields(pos, vel, att, rates))
+                      world=world or None, **initial_state_fields(pos, vel, att, rates))
     plant = Plant(airframe, cfg)
     try:
         transport, instance, _claim = open_link(args)

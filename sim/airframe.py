@@ -149,6 +149,11 @@ class Airframe:
     motor_model: str = "lag"                 # "lag" (first order, motor_tau_s), "dc" or "ideal" (sim.motors)
     dc_motor: DcMotorParams | None = None    # [motors.dc], required by model = "dc"
 
+    @property
+    def arm_radius_m(self) -> float:
+        """The farthest rotor's distance from the centre of gravity: the vehicle's radius in a collision."""
+        return max(math.hypot(r.x_m, r.y_m) for r in self.rotors)
+
     def hover_omega_rad_s(self, gravity_m_s2: float = 9.80665) -> float:
         """Equal rotor speed whose total thrust carries the weight (rad/s)."""
         return math.sqrt(self.mass_kg * gravity_m_s2 / sum(r.kt_n_per_rad2_s2 for r in self.rotors))

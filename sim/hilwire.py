@@ -7,7 +7,7 @@ the very same values to the firmware in-process, so both see identical inputs.
 
 `STATE_LOG_COLUMNS` is the layout of the per-cycle state rows both of them record (the sim's
 state log, a MIL run's sim states): vehicle time, the plant state `x`, on-ground, the four
-controls and armed.
+controls and armed, then the world's collision flag and clearance (sim/world.py).
 """
 
 from __future__ import annotations
@@ -19,7 +19,9 @@ from pymavlink.dialects.v20 import common as mavlink
 G0 = 9.80665  # HIL_STATE_QUATERNION carries accelerations in mG
 
 STATE_LOG_COLUMNS = (["t_us", "x", "y", "z", "vx", "vy", "vz", "qw", "qx", "qy", "qz", "p", "q", "r",
-                      "w1", "w2", "w3", "w4", "on_ground", "u1", "u2", "u3", "u4", "armed"])
+                      "w1", "w2", "w3", "w4", "on_ground", "u1", "u2", "u3", "u4", "armed",
+                      "collision", "clearance_m"])
+# collision: 1 while the vehicle touches an obstacle; clearance_m: to the nearest one (inf: none).
 
 
 def hil_sensor_fields(s) -> tuple:
@@ -68,3 +70,20 @@ def _u16(v: float) -> int:
 
 def _i16(v: float) -> int:
     return -32767 if v < -32767 else (32767 if v > 32767 else int(round(v)))
+
+
+UNKNOWN_CM = 65535  # OBSTACLE_DISTANCE: a sector with no sensor
+
+
+def obstacle_distance_fields(r, sensor) -> tuple:
+    """OBSTACLE_DISTANCE arguments from a RangeReading of a sim.world.RangeSensor, as PX4 reads them:
+    72 distances in cm (max_distance + 1: nothing in range; UINT16_MAX: no sector there), the
+    increment and the first sector's angle in degrees from the nose, body FRD frame, laser."""
+    min_cm = int(round(sensor.min_range_m * 100.0))
+    max_cm = min(int(round(sensor.max_range_m * 100.0)), 65533)
+    d = [UNKNOWN_CM] * 72
+    for i, v in enumerate(r.distances_m):
+        d[i] = max_cm + 1 if v == math.inf else min(max(int(round(v * 100.0)), min_cm), max_cm)
+    inc = sensor.increment_deg
+    return (r.time_us, mavlink.MAV_DISTANCE_SENSOR_LASER, d, min(255, int(round(inc))), min_cm, max_cm,
+            inc, sensor.angle_offset_deg, mavlink.MAV_FRAME_BODY_FRD)

@@ -40,7 +40,8 @@ from fcuemu.iolib.transport import UdpIn, open_transport
 from fcuemu.iolib.wire import SIM_COMPID
 
 from .commands import SimCommands
-from .hilwire import battery_fields, hil_gps_fields, hil_sensor_fields, hil_state_quaternion_fields
+from .hilwire import (battery_fields, hil_gps_fields, hil_sensor_fields, hil_state_quaternion_fields,
+                      obstacle_distance_fields)
 from .snapshot import capture as capture_plant
 
 RESEND_S = 0.1
@@ -135,6 +136,10 @@ class SimLink(SimCommands):
             mav.seq = (mav.seq + 1) & 0xFF
         if self.k % self.battery_every == 0 and (b := p.battery_reading()) is not None:
             parts.append(mavlink.MAVLink_battery_status_message(*battery_fields(b)).pack(mav))
+            mav.seq = (mav.seq + 1) & 0xFF
+        if (rr := p.sample_ranges()) is not None:  # the range sensor (sim/world.py), as PX4 takes it
+            parts.append(mavlink.MAVLink_obstacle_distance_message(
+                *obstacle_distance_fields(rr, p.config.world.range_sensor)).pack(mav))
             mav.seq = (mav.seq + 1) & 0xFF
         sensor = self._sensor_enc.pack(*hil_sensor_fields(p.sample_sensors()))
         if not self.t.datagram:
@@ -372,7 +377,10 @@ class SimLink(SimCommands):
             self.stats["cycles"] += 1
             if log is not None:
                 log.write((plant.time_us, *plant.x, 1.0 if plant.on_ground else 0.0,
-                           *self.controls, 1.0 if self.armed else 0.0))
+                           *self.controls, 1.0 if self.armed else 0.0, 1.0 if plant.collision else 0.0,
+                           plant.clearance_m))
+            for _, severity, text in plant.take_world_events():  # the fcu relays them to its clients
+                self._send_msg(mavlink.MAVLink_statustext_message(severity, text.encode()[:50]))
             self.mid_cycle = False
             if self.steps_left > 0:
                 self.steps_left -= 1

@@ -33,7 +33,8 @@ from .sensors.baro import Baro
 from .sensors.gps import Gps
 from .sensors.imu import Imu
 from .sensors.mag import Mag
-from .sensors.readings import ACCEL_BITS, BARO_BITS, GYRO_BITS, MAG_BITS, GpsReading, SensorReading
+from .sensors.readings import (ACCEL_BITS, BARO_BITS, GYRO_BITS, MAG_BITS, GpsReading, RangeReading,
+                               SensorReading)
 
 __all__ = ["Plant", "PlantConfig", "Truth", "BatteryReading", "SensorReading", "GpsReading", "FAULTS",
            "FailureError"]
@@ -72,6 +73,8 @@ class PlantConfig:
     mag_field_ned_gauss: tuple = ZURICH_MAG_NED_GAUSS
     gust_tau_s: float = 2.0          # assumed: gust correlation time (Dryden L/V ~ 20 m / 10 m/s)
     initial_soc: float = 1.0         # battery state of charge at t = 0
+    # Obstacles and the range sensor (sim/world.py); None: an open field (nothing is computed).
+    world: object = None
 
     def __post_init__(self):
         if not (isinstance(self.physics_dt_us, int) and self.physics_dt_us > 0):
@@ -142,6 +145,20 @@ class Plant:
         self._battery = Battery(af.battery, cfg.initial_soc)
         self._w_cmd = (0.0, 0.0, 0.0, 0.0)
         self.time_us = 0
+        # The world: contact with an obstacle (the vehicle a sphere of its arm radius), the range sensor.
+        w = cfg.world
+        self._obstacles = bool(w is not None and w.obstacles)
+        self._arm_r = af.arm_radius_m
+        self._collision = False
+        self._collisions = 0
+        self._clearance = math.inf
+        self._world_events: list = []  # (time_us, severity, text) not yet taken
+        self._range = None
+        if w is not None and w.range_sensor is not None:
+            from .sensors.common import Schedule
+
+            rs = w.range_sensor
+            self._range = (rs, Schedule(rs.rate_hz), NormalStream(cfg.seed, "range"), rs.sector_angles_rad())
         self._x = rest_state(cfg.initial_pos_ned_m, cfg.initial_yaw_rad)
         self._i_arm = [0.0, 0.0, 0.0, 0.0]  # DC motor model: armature currents (A)
         self._on_ground = False
@@ -154,6 +171,8 @@ class Plant:
         self._baro_value = (0.0, 0.0, 0.0)
         self._held = None  # (qw, qx, qy, qz) while held still in a pose
         self._hold_next = False  # a pose change waiting for the next physics step
+        if self._obstacles:
+            self._check_contact()
 
     # -- snapshots (sim/snapshot.py): the state without the code built from it -------------
     _DERIVED = ("model", "_rk4", "_dc", "_kq")  # rebuilt from the airframe, gravity, efficiencies, torque
@@ -195,6 +214,8 @@ class Plant:
         if self._dc:  # the currents that carry the rotors' load at these speeds
             self._i_arm = [self.model.dc.steady_current(w, k) for w, k in zip(x[W1:], self.model.kq)]
         self._contact()
+        if self._obstacles:
+            self._check_contact()
 
     def set_wind(self, wind_ned_m_s, gust_std_m_s: float = 0.0) -> None:
         self._wind.set(wind_ned_m_s, gust_std_m_s)
@@ -339,11 +360,74 @@ class Plant:
         else:
             self._on_ground = False
         self._x = x
+        if self._obstacles:
+            self._check_contact(h)
         k1, k2, k3, k4 = self._kq
         w1, w2, w3, w4 = x[W1], x[W2], x[W3], x[W4]
         self._battery.step(k1 * w1 * w1 * w1 + k2 * w2 * w2 * w2 + k3 * w3 * w3 * w3 + k4 * w4 * w4 * w4, h)
 
+    def _check_contact(self, h: float = 0.0) -> None:
+        """Clearance to the nearest obstacle; a new contact is reported once (an event), with the
+        vehicle time at the end of this physics step."""
+        x = self._x
+        d, k = self.config.world.nearest(x[0], x[1], -x[PZ])
+        self._clearance = d - self._arm_r
+        hit = self._clearance < 0.0
+        if hit and not self._collision:
+            self._collisions += 1
+            t_us = self.time_us + int(round(h * 1e6))
+            v = math.sqrt(x[VX] * x[VX] + x[VY] * x[VY] + x[VZ] * x[VZ])
+            self._world_events.append((t_us, 2, f"Collision: {self.config.world.describe(k)} at {v:.1f} m/s"))
+        self._collision = hit
+
     # -- outputs ------------------------------------------------------------
+    @property
+    def collision(self) -> bool:
+        """The vehicle (a sphere of its arm radius) touches an obstacle now."""
+        return self._collision
+
+    @property
+    def collisions(self) -> int:
+        """How many contacts began so far."""
+        return self._collisions
+
+    @property
+    def clearance_m(self) -> float:
+        """Distance from the vehicle's sphere to the nearest obstacle (negative in contact; inf: none)."""
+        return self._clearance
+
+    def take_world_events(self) -> list:
+        """The world's reports since the last call, (time_us, MAVLink severity, text): collisions."""
+        if not self._world_events:
+            return ()
+        out, self._world_events = self._world_events, []
+        return out
+
+    def sample_ranges(self):
+        """The range sensor's sectors when a sample is due (sim.world.RangeSensor), else None (and
+        always None without a range sensor). Rays are horizontal, in the heading; seeded noise."""
+        if self._range is None:
+            return None
+        rs, schedule, stream, angles = self._range
+        if not schedule.due(self.time_us):
+            return None
+        x = self._x
+        qw, qx, qy, qz = x[QW], x[QX], x[QY], x[QZ]
+        yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+        world, n, e, alt = self.config.world, x[0], x[1], -x[PZ]
+        noise = stream.take(len(angles)) if (rs.noise_std_m > 0 and self.config.noise) else None
+        out = []
+        for i, a in enumerate(angles):
+            r = world.ray_m(n, e, alt, yaw + a)
+            if r > rs.max_range_m:
+                r = math.inf
+            elif noise is not None:
+                r = min(max(r + rs.noise_std_m * noise[i], rs.min_range_m), rs.max_range_m)
+            else:
+                r = max(r, rs.min_range_m)
+            out.append(r)
+        return RangeReading(self.time_us, tuple(out))
+
     @property
     def x(self) -> list:
         """A copy of the state (17 floats, index constants in sim.dynamics)."""

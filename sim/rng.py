@@ -8,7 +8,7 @@ as Python floats (one numpy call per `batch` values).
 
 from __future__ import annotations
 
-STREAMS = {"accel": 1, "gyro": 2, "mag": 3, "baro": 4, "gps": 5, "wind": 6, "failures": 7}
+STREAMS = {"accel": 1, "gyro": 2, "mag": 3, "baro": 4, "gps": 5, "wind": 6, "failures": 7, "range": 8}
 
 
 class NormalStream:

@@ -30,14 +30,16 @@ from fcuemu.fcu import snapshot as fcu_snapshot
 from fcuemu.fcu.core import Firmware
 from fcuemu.fcu.mavlink import commands as fcu_commands
 from fcuemu.fcu.mavlink import failure as fcu_failure
-from fcuemu.fcu.mavlink.hil import battery_from_hil, gps_from_hil, sensor_from_hil
+from fcuemu.fcu.mavlink.hil import battery_from_hil, gps_from_hil, obstacle_from_hil, sensor_from_hil
 from fcuemu.fcu.params import ParamRegistry
 from fcuemu.fcu.scheduler import Scheduler
 from fcuemu.fcu.tasks import CORE, add_tasks
+from fcuemu.fcu.topics import StatusEvent
 from fcuemu.iolib import snapshot as snap
 from fcuemu.sim import snapshot as sim_snapshot
 from fcuemu.sim.airframe import Airframe, load_airframe, with_motor_model
-from fcuemu.sim.hilwire import STATE_LOG_COLUMNS, battery_fields, hil_gps_fields, hil_sensor_fields
+from fcuemu.sim.hilwire import (STATE_LOG_COLUMNS, battery_fields, hil_gps_fields, hil_sensor_fields,
+                                obstacle_distance_fields)
 from fcuemu.sim.plant import FailureError, Plant, PlantConfig
 
 from .airframes import fcu_defaults
@@ -109,14 +111,16 @@ class MilVehicle:
                  home=DEFAULT_HOME, noise: bool = True, wind_ned_m_s=(0.0, 0.0, 0.0), gust_std_m_s: float = 0.0,
                  physics_dt_us: int = 4000, gps_fix_delay_s: float = 0.0, truth_rate_hz: float = 10.0,
                  battery_rate_hz: float = 10.0, log: bool = True, quantize: bool = True,
-                 motor_model: str | None = None, initial: dict | None = None):
+                 motor_model: str | None = None, initial: dict | None = None, world=None):
         """`motor_model` overrides the airframe's; `initial`: the state at t = 0 as
-        `sim.plant.initial_state_fields(...)` gives it (the sim's --init-* options)."""
+        `sim.plant.initial_state_fields(...)` gives it (the sim's --init-* options); `world`: obstacles
+        and the range sensor (a sim.world.World, the sim's --world)."""
         af = airframe if isinstance(airframe, Airframe) else load_airframe(airframe)
         af = with_motor_model(af, motor_model)
         cfg = PlantConfig(home_lat_deg=home[0], home_lon_deg=home[1], home_alt_m=home[2], seed=seed, noise=noise,
                           ground=True, wind_ned_m_s=tuple(wind_ned_m_s), gust_std_m_s=gust_std_m_s,
-                          physics_dt_us=physics_dt_us, gps_fix_delay_s=gps_fix_delay_s, **(initial or {}))
+                          physics_dt_us=physics_dt_us, gps_fix_delay_s=gps_fix_delay_s, world=world or None,
+                          **(initial or {}))
         self.airframe = af
         self.plant = Plant(af, cfg)
         self.params = ParamRegistry()
@@ -132,6 +136,7 @@ class MilVehicle:
         self._hil_sensor = Wire(mavlink.MAVLink_hil_sensor_message, quantize)
         self._hil_gps = Wire(mavlink.MAVLink_hil_gps_message, quantize)
         self._battery = Wire(mavlink.MAVLink_battery_status_message, quantize)
+        self._obstacle = Wire(mavlink.MAVLink_obstacle_distance_message, quantize)
         self.k = 0
         self.events = []  # the firmware's StatusEvents, in order
         self.log = log
@@ -151,6 +156,9 @@ class MilVehicle:
             fw.on_gps(gps_from_hil(self._hil_gps(*hil_gps_fields(g))))
         if self.k % self.battery_every == 0 and (b := p.battery_reading()) is not None:
             fw.on_battery(battery_from_hil(self._battery(*battery_fields(b))))
+        if (rr := p.sample_ranges()) is not None:
+            fw.on_obstacle_distance(obstacle_from_hil(self._obstacle(
+                *obstacle_distance_fields(rr, p.config.world.range_sensor))))
         s = sensor_from_hil(self._hil_sensor(*hil_sensor_fields(p.sample_sensors())))
         fw.on_sensor(s)
         self.sched.run(s.time_us)
@@ -167,8 +175,10 @@ class MilVehicle:
         self.k += 1
         if self.log:
             self.sim_rows.append((p.time_us, *p.x, 1.0 if p.on_ground else 0.0, *controls,
-                                  1.0 if out.armed else 0.0))
+                                  1.0 if out.armed else 0.0, 1.0 if p.collision else 0.0, p.clearance_m))
             self.fcu_rows.append(fw.log_row())
+        for t_us, severity, text in p.take_world_events():  # the sim's STATUSTEXT, relayed by the fcu
+            self.events.append(StatusEvent(t_us, severity, text[:50]))
         if fw.events:
             self.events.extend(fw.take_events())
 

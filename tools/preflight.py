@@ -114,5 +114,9 @@ def check_spec(spec) -> None:
     load_airframe(spec.airframe)  # AirframeError names the file and the field
     check_params(spec)
     check_links(spec)
+    if spec.world:
+        from fcuemu.sim.world import parse_world
+
+        parse_world(spec.world, "world")  # WorldError names the key
     if spec.log_dir:
         writable_dir("--log-dir", spec.log_dir)

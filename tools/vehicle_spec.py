@@ -64,6 +64,8 @@ class VehicleSpec:
     init_vel_ned_m_s: tuple = (0.0, 0.0, 0.0)
     init_attitude_deg: tuple = (0.0, 0.0, 0.0)
     init_rates_deg_s: tuple = (0.0, 0.0, 0.0)
+    # Obstacles and the range sensor (sim/world.py's document; the sim's --world), None: an open field.
+    world: dict | None = None
 
 
 def fcu_defaults_file(spec: VehicleSpec, directory: str) -> str:
@@ -105,6 +107,8 @@ def sim_argv(spec: VehicleSpec, hil: str | None) -> list[str]:
         a += ["--truth-rate", "250"]
     if spec.motor_model:
         a += ["--motor-model", spec.motor_model]
+    if spec.world:
+        a.append("--world=" + json.dumps(spec.world, separators=(",", ":")))
     for opt, v in (("--init-pos", spec.init_pos_ned_m), ("--init-vel", spec.init_vel_ned_m_s),
                    ("--init-att", spec.init_attitude_deg), ("--init-rates", spec.init_rates_deg_s)):
         if any(v):

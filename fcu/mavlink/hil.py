@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 
-from ..topics import BatterySample, GpsSample, SensorSample
+from ..topics import BatterySample, GpsSample, ObstacleDistance, SensorSample
 
 
 def sensor_from_hil(m) -> SensorSample:
@@ -33,3 +33,10 @@ def battery_from_hil(m) -> BatterySample:
     """BATTERY_STATUS carries no time: the firmware stamps it with the sensor sample it precedes."""
     v = m.voltages[0] * 1e-3 if m.voltages[0] != 65535 else math.nan
     return BatterySample(0, v, m.current_battery * 0.01)
+
+
+def obstacle_from_hil(m) -> ObstacleDistance:
+    """OBSTACLE_DISTANCE as PX4 reads it: increment_f wins over the integer increment when set."""
+    inc = m.increment_f if m.increment_f > 0 else float(m.increment)
+    return ObstacleDistance(m.time_usec, m.sensor_type, tuple(m.distances), inc, m.min_distance, m.max_distance,
+                            m.angle_offset, m.frame)

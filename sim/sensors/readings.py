@@ -33,3 +33,10 @@ class GpsReading(NamedTuple):
     vel_ned_m_s: tuple[float, float, float]
     cog_deg: float         # course over ground of vel_ned, [0, 360)
     satellites: int
+
+
+class RangeReading(NamedTuple):
+    """The range sensor's sectors (sim.world.RangeSensor): metres along each sector's ray, inf where
+    nothing is within max_range_m."""
+    time_us: int
+    distances_m: tuple

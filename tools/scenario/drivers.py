@@ -31,7 +31,7 @@ class MilDriver:
         p.update(params or {})
         self.v = MilVehicle(sc.airframe, seed=sc.seed, params=p, home=sc.home, noise=sc.noise,
                             wind_ned_m_s=sc.wind_ned_m_s, gust_std_m_s=sc.gust_std_m_s, quantize=quantize,
-                            motor_model=sc.motor_model, initial=sc.initial_state())
+                            motor_model=sc.motor_model, initial=sc.initial_state(), world=sc.world())
         self.q = self.v.q
         self._offboard_handler = OffboardHandler(self.v.fw, lambda severity, text: None)
         self._pos_target = Wire(mavlink.MAVLink_set_position_target_local_ned_message, quantize)
@@ -107,6 +107,7 @@ class PilDriver:
         spec.airframe, spec.seed, spec.home, spec.noise = sc.airframe, sc.seed, sc.home, sc.noise
         spec.wind_ned_m_s, spec.gust_std_m_s, spec.log_dir = sc.wind_ned_m_s, sc.gust_std_m_s, self.log_dir
         spec.motor_model = sc.motor_model
+        spec.world = sc.world_doc() or None
         spec.init_pos_ned_m, spec.init_vel_ned_m_s = sc.initial_pos_ned_m, sc.initial_vel_ned_m_s
         spec.init_attitude_deg, spec.init_rates_deg_s = sc.initial_attitude_deg, sc.initial_rates_deg_s
         spec.param_set = {**spec.param_set, **p}

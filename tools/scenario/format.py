@@ -4,6 +4,14 @@
     description = "..."
     airframe = "luukkonen"          # stock name or a path
     controller = "pid"              # pid (PX4 cascade) | euler-pid | backstepping   (ATT_CTRL_MODE 0/1/2)
+    [[obstacles]]                   # optional: obstacles on the ground plane (sim/world.py), N, E in m
+    type = "cylinder"               #   cylinder: center_ne_m, radius_m, height_m
+    center_ne_m = [10, 0]           #   box: center_ne_m, size_m = [length, width, height], yaw_deg
+    radius_m = 1.0
+    height_m = 8.0
+    [range_sensor]                  # optional: a rangefinder ring / forward depth sensor (OBSTACLE_DISTANCE)
+    rate_hz = 10.0                  #   fov_deg (360: a ring), sectors (<= 72), max_range_m, min_range_m,
+    sectors = 72                    #   noise_std_m (seeded; none when noise = false)
     preset = ""                     # optional gain preset: "seed000" (usable backstepping c1..c6 of seed 000),
                                     #   "seed000-table3" (its Table III as printed; needs motor_model = "ideal")
     duration_s = 25.0
@@ -66,11 +74,10 @@ from dataclasses import dataclass, field
 
 from fcuemu.iolib.argtypes import InputError
 
+from .schema import CONTROLLERS, INITIAL_KEYS, MOTOR_MODELS  # noqa: F401 (part of the format's interface)
+
 BUILTIN_DIR = os.path.join(os.path.dirname(__file__), "builtin")
 PERIOD_US = 4000
-CONTROLLERS = {"pid": 0, "euler-pid": 1, "backstepping": 2, "seed001": 3}
-MOTOR_MODELS = ("lag", "dc", "ideal")
-INITIAL_KEYS = ("initial_pos_ned_m", "initial_vel_ned_m_s", "initial_attitude_deg", "initial_rates_deg_s")
 ACTIONS = {"arm", "disarm", "takeoff", "land", "rtl", "hold", "mode", "param", "offboard", "trajectory", "attitude",
            "offboard_stop", "goto", "mission", "mission_start", "wind", "fault"}
 ASSERT_KEYS = {"signal", "ref", "after_s", "before_s", "max_abs_error", "rmse_max", "max_deviation", "min", "max",
@@ -126,6 +133,26 @@ class Scenario:
     path: str = ""
     start_from: str = ""  # a snapshot file (absolute path once parsed)
     given: frozenset = frozenset()  # the keys the file gave (start_from: what applies after the restore)
+    obstacles: list = field(default_factory=list)  # [[obstacles]] as given (sim/world.py's documents)
+    range_sensor: dict | None = None
+
+    def world_doc(self) -> dict:
+        """The world of the scenario as sim/world.py's document ({} when it has none)."""
+        doc = {}
+        if self.obstacles:
+            doc["obstacles"] = [dict(o) for o in self.obstacles]
+        if self.range_sensor is not None:
+            doc["range_sensor"] = dict(self.range_sensor)
+        return doc
+
+    def world(self):
+        """A sim.world.World, or None (an open field: the plant computes nothing)."""
+        doc = self.world_doc()
+        if not doc:
+            return None
+        from fcuemu.sim.world import parse_world
+
+        return parse_world(doc, self.path or self.name)
 
     @property
     def duration_us(self) -> int:
@@ -250,6 +277,8 @@ def parse(raw: dict, path: str = "<scenario>") -> Scenario:
     if sc.preset:
         sc.all_params()  # a preset the controller has not: say so now
     _initial_state(sc, raw, fail)
+    sc.obstacles = [dict(o) for o in raw.get("obstacles", [])]
+    sc.range_sensor = dict(raw["range_sensor"]) if "range_sensor" in raw else None
     for i, ev in enumerate(raw.get("events", [])):
         action = ev["action"]
         if action == "fault":
@@ -274,7 +303,7 @@ def parse(raw: dict, path: str = "<scenario>") -> Scenario:
 
 # with start_from, the snapshot's: its vehicle, noise streams and state
 SNAPSHOT_OWNS = ("seed", "home", "noise", "controller", "preset", "motor_model", *INITIAL_KEYS,
-                 "initial_rates_random_deg_s")
+                 "initial_rates_random_deg_s", "obstacles", "range_sensor")
 
 
 def _snapshot_file(sc: Scenario, name: str, path: str, fail) -> str:

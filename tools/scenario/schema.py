@@ -10,6 +10,7 @@ from __future__ import annotations
 from fcuemu.iolib import schema as s
 from fcuemu.iolib.argtypes import suggest
 from fcuemu.iolib.wire import FAILURE_TYPES, FAILURE_UNITS, FAULTS, PX4_MODES
+from fcuemu.sim.world import WORLD
 
 NUM = s.Num()
 NONNEG = s.Num(0)
@@ -18,6 +19,9 @@ VEC3 = s.Vec(3)
 HOME = s.Vec(3)  # components checked in `check` (latitude, longitude, altitude)
 MISSION_CMDS = ("takeoff", "waypoint", "loiter", "land", "rtl", "speed")
 TRAJECTORY_NAMES = ("seed000", "circle")
+CONTROLLERS = {"pid": 0, "euler-pid": 1, "backstepping": 2, "seed001": 3}  # ATT_CTRL_MODE
+MOTOR_MODELS = ("lag", "dc", "ideal")
+INITIAL_KEYS = ("initial_pos_ned_m", "initial_vel_ned_m_s", "initial_attitude_deg", "initial_rates_deg_s")
 
 MISSION_ITEM = s.Table({"cmd": s.Str(MISSION_CMDS), "ned_m": VEC3, "alt_m": NUM, "hold_s": NONNEG,
                         "radius_m": NONNEG, "speed_m_s": POS}, required=("cmd",))
@@ -58,7 +62,6 @@ TOLERANCE = s.Table({"abs": NONNEG, "rel": NONNEG})
 def scenario_schema() -> s.Table:
     from ..pil.compare import GROUPS
     from ..airframes import PRESETS
-    from .format import CONTROLLERS, INITIAL_KEYS, MOTOR_MODELS
 
     return s.Table({
         "name": s.Str(), "description": s.Str(), "airframe": s.Str(nonempty=True), "controller": s.Str(tuple(CONTROLLERS)),
@@ -68,6 +71,7 @@ def scenario_schema() -> s.Table:
         "assert": s.List(ASSERTION), "tolerances": s.Table({g: TOLERANCE for g in GROUPS}),
         "start_from": s.Str(nonempty=True), "motor_model": s.Str(MOTOR_MODELS),
         **{k: VEC3 for k in INITIAL_KEYS}, "initial_rates_random_deg_s": s.Num(0, 2000),
+        "obstacles": WORLD.fields["obstacles"], "range_sensor": WORLD.fields["range_sensor"],
     })
 
 
@@ -78,6 +82,10 @@ def check(raw: dict, path: str) -> dict:
         for i, (name, lo, hi) in enumerate((("latitude", -90, 90), ("longitude", -180, 180),
                                             ("altitude", -1000, 100_000))):
             s.Num(lo, hi).check(doc["home"][i], f"home[{i}] ({name})", _raiser(path))
+    if "obstacles" in doc or "range_sensor" in doc:  # the checks beyond each field's (min below max range)
+        from fcuemu.sim.world import parse_world
+
+        parse_world({k: doc[k] for k in ("obstacles", "range_sensor") if k in doc}, path)
     check_params(doc.get("params", {}), f"{path}: params")
     for i, ev in enumerate(doc.get("events", [])):
         if ev["action"] == "param":
@@ -124,7 +132,7 @@ def signal_names() -> set:
     from fcuemu.sim.hilwire import STATE_LOG_COLUMNS
 
     names = {c for c in STATE_LOG_COLUMNS if c != "t_us"} | {"t", "alt", "roll", "pitch", "yaw", "speed_xy"}
-    names |= {f"est_{c}" for c in ("x", "y", "z", "vx", "vy", "vz", "alt", "yaw")}
+    names |= {f"est_{c}" for c in ("x", "y", "z", "vx", "vy", "vz", "alt", "roll", "pitch", "yaw")}
     names |= {"sp_x", "sp_y", "sp_z", "sp_vx", "sp_vy", "sp_vz", "sp_yaw", "thrust"}
     names |= {f"fcu.{c}" for c in Firmware.LOG_COLUMNS}
     names |= {f"ref_{c}" for c in ("x", "y", "z", "roll", "pitch", "yaw", "alt")}

@@ -29,7 +29,7 @@ def test_motor_model_and_initial_state_parse():
     ({"initial_rates_deg_s": [0, "x", 0]}, "initial_rates_deg_s"),
     ({"initial_attitude_deg": [0, 95, 0]}, "initial_attitude_deg"),
     ({"initial_rates_random_deg_s": -1}, "initial_rates_random_deg_s"),
-    ({"initial_velocity": [0, 0, 0]}, "unknown keys"),
+    ({"initial_velocity": [0, 0, 0]}, "initial_velocity: unknown key"),
 ])
 def test_bad_plant_keys_name_the_field(raw, field):
     with pytest.raises(ScenarioError, match=field):
