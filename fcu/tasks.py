@@ -48,9 +48,11 @@ TASKS: tuple[TaskSpec, ...] = (
              ("vehicle_status", "home", "geofence_status"), CORE,
              doc="land detector, home, auto-disarm, pre-arm checks and the geofence (5 Hz), failsafes, health"),
     TaskSpec("navigator", SLOW_HZ, 100,
-             ("vehicle_status", "estimate", "home", "manual_control", "offboard_setpoint", "follow_target"),
+             ("vehicle_status", "estimate", "home", "manual_control", "offboard_setpoint", "follow_target",
+              "obstacle_distance"),
              ("trajectory_setpoint", "attitude_setpoint", "control_mode", "vehicle_status", "orbit_status"), CORE,
-             doc="the flight mode's setpoint (the orbit mode also publishes its orbit); a completed mode hands over"),
+             doc="the flight mode's setpoint (the orbit mode also publishes its orbit; position mode's collision "
+                 "prevention reads the range sensor); a completed mode hands over"),
     TaskSpec("position", SLOW_HZ, 60,
              ("vehicle_status", "control_mode", "trajectory_setpoint", "attitude_setpoint", "estimate",
               "takeoff_status"),

@@ -58,6 +58,11 @@ class ModeContext:
         return self.bus.manual_control
 
     @property
+    def obstacle_distance(self):
+        """The range sensor's sectors (topics.ObstacleDistance): collision prevention."""
+        return self.bus.obstacle_distance
+
+    @property
     def offboard(self):
         return self.bus.offboard_setpoint
 

@@ -4,7 +4,8 @@ PX4 semantics: POSCTL - right stick = horizontal velocity (MPC_VEL_MANUAL at ful
 deflection, in the heading frame), throttle = climb rate; releasing the sticks
 brakes and holds position. ALTCTL - right stick = tilt (as horizontal
 acceleration, up to MPC_MAN_TILT_MAX), throttle = climb rate with altitude hold.
-Yaw stick = yaw rate (MPC_MAN_Y_MAX). Throttle is 0..1 with 0.5 = hold.
+Yaw stick = yaw rate (MPC_MAN_Y_MAX). Throttle is 0..1 with 0.5 = hold. POSCTL's stick velocity
+goes through collision prevention (CP_DIST > 0; collision_prevention.py).
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import math
 
 from ..topics import NAN, TrajectorySetpoint
 from .base import Mode
+from .collision_prevention import CollisionPrevention
 
 DEADBAND = 0.05
 
@@ -50,10 +52,17 @@ class _Manual(Mode):
 
 
 class Posctl(_Manual):
+    """With CP_DIST > 0 the stick's velocity goes through PX4's collision prevention
+    (collision_prevention.py) against the range sensor's sectors."""
     name = "POSCTL"
     needs_local = True
 
+    def __init__(self, ctx):
+        super().__init__(ctx)
+        self.cp = CollisionPrevention()
+
     def update(self, t_us: int, dt: float):
+        self.cp.update_map(self.ctx.obstacle_distance, t_us)
         mc = self.ctx.manual
         z, vz = self._vertical(mc.z)
         yaw, yawrate = self._yaw(mc.r, dt)
@@ -72,6 +81,7 @@ class Posctl(_Manual):
         c, s = math.cos(e.yaw_rad), math.sin(e.yaw_rad)
         vn = v * (fwd * c - right * s)
         ve = v * (fwd * s + right * c)
+        vn, ve = self.cp.limit((vn, ve), e.vel_ned_m_s, e.yaw_rad, t_us, self.ctx.params)
         return TrajectorySetpoint(t_us, (NAN, NAN, z), (vn, ve, vz), (NAN, NAN, NAN), yaw, yawrate)
 
 

@@ -22,6 +22,8 @@ define("MPC_Z_VEL_MAX_UP", REAL32, 3.0, 0.5, 8.0, "m/s", "Maximum ascent velocit
 define("MPC_Z_VEL_MAX_DN", REAL32, 1.5, 0.5, 4.0, "m/s", "Maximum descent velocity", G)
 define("MPC_ACC_HOR_MAX", REAL32, 5.0, 2.0, 15.0, "m/s^2",
        "Maximum horizontal acceleration (limits the velocity controller's output plus feed-forward)", G)
+define("MPC_JERK_MAX", REAL32, 8.0, 0.5, 500.0, "m/s^3",
+       "Maximum horizontal and vertical jerk in position mode (collision prevention's braking curve)", G)
 define("MPC_ACC_UP_MAX", REAL32, 4.0, 1.0, 15.0, "m/s^2", "Maximum upward acceleration", G)
 define("MPC_ACC_DOWN_MAX", REAL32, 3.0, 1.0, 15.0, "m/s^2", "Maximum downward acceleration", G)
 define("MPC_TILTMAX_AIR", REAL32, 45.0, 20.0, 89.0, "deg", "Maximum tilt angle in air", G)
