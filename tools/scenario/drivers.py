@@ -70,6 +70,14 @@ class MilDriver:
     def offboard_attitude(self, roll, pitch, yaw, thrust) -> None:
         self._offboard(self._att_target, attitude_target_args(self.v.fw.time_us // 1000, 1, roll, pitch, yaw, thrust))
 
+    def obstacle_distance(self):
+        """OBSTACLE_DISTANCE as the vehicle would answer a REQUEST_MESSAGE now (None: no range data)."""
+        from types import SimpleNamespace
+
+        from fcuemu.fcu.mavlink.streams import obstacle_distance
+
+        return obstacle_distance.build(SimpleNamespace(bus=self.v.fw.bus))
+
     def upload_mission(self, items) -> None:
         q = self.q
         self.v.fw.mission.replace(
@@ -139,6 +147,13 @@ class PilDriver:
 
     def offboard_attitude(self, roll, pitch, yaw, thrust) -> None:
         self.v.offboard_attitude(roll, pitch, yaw, thrust)
+
+    def obstacle_distance(self):
+        """The vehicle's OBSTACLE_DISTANCE now (REQUEST_MESSAGE); None when it has no range data."""
+        try:
+            return self.v.request("OBSTACLE_DISTANCE", timeout_s=2.0)
+        except VehicleError:
+            return None
 
     def upload_mission(self, items) -> None:
         self.v.upload_mission(items)

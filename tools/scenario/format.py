@@ -52,6 +52,9 @@ Actions and their fields:
             the first one also switches to OFFBOARD),
   trajectory (name = "seed000"; streamed like offboard, reference for the assertions),
   attitude (roll_deg, pitch_deg, yaw_deg, thrust = hover if absent; SET_ATTITUDE_TARGET, streamed like offboard),
+  avoid (goal_ned_m, speed_m_s = 1, clearance_m = 1.5, detector = "geometric": seed 002's navigation from the
+         offboard hover point: the obstacles found in the range image, boundary points around them, the path
+         flown at speed_m_s; tools/avoidance.py),
   offboard_stop, goto (ned_m: fly there in Hold via DO_REPOSITION),
   mission (items = [{cmd = "takeoff"|"waypoint"|"loiter"|"land"|"rtl"|"speed", ned_m/alt_m, hold_s, speed_m_s}]),
   mission_start, wind (wind_ned_m_s, gust_std_m_s),
@@ -78,7 +81,7 @@ from .schema import CONTROLLERS, INITIAL_KEYS, MOTOR_MODELS  # noqa: F401 (part 
 
 BUILTIN_DIR = os.path.join(os.path.dirname(__file__), "builtin")
 PERIOD_US = 4000
-ACTIONS = {"arm", "disarm", "takeoff", "land", "rtl", "hold", "mode", "param", "offboard", "trajectory", "attitude",
+ACTIONS = {"arm", "disarm", "takeoff", "land", "rtl", "hold", "mode", "param", "offboard", "trajectory", "attitude", "avoid",
            "offboard_stop", "goto", "mission", "mission_start", "wind", "fault"}
 ASSERT_KEYS = {"signal", "ref", "after_s", "before_s", "max_abs_error", "rmse_max", "max_deviation", "min", "max",
                "final_abs_error", "overshoot_pct_max", "settle_s_max", "step_t", "settle_band_pct", "name"}

@@ -23,7 +23,8 @@ from .format import Scenario, ScenarioError
 from .trajectories import TRAJECTORIES
 
 STREAM_PERIOD_US = 100_000  # offboard setpoints at 10 Hz (vehicle time)
-STREAMING = ("offboard", "trajectory", "attitude")  # actions whose setpoint is re-sent until replaced
+AVOID_REPLAN_US = 1_000_000  # an avoid event looks again (and may replan) every second
+STREAMING = ("offboard", "trajectory", "attitude", "avoid")  # actions whose setpoint is re-sent until replaced
 REF_AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 NAN = math.nan
 _EARTH_R = 6378137.0
@@ -57,6 +58,7 @@ class ScenarioRunner:
         self.stream = None  # ("offboard", (pos, vel, yaw)), ("trajectory", fn, t0_us), ("attitude", (r, p, y, T))
         self.ref = {"t_us": [], **{k: [] for k in REF_AXES}}
         self.results = []
+        self.detections = []  # avoid events: (t_s, detections, path)
 
     # -- inputs -----------------------------------------------------------------------------------
     def _mode(self, name: str) -> int:
@@ -75,6 +77,13 @@ class ScenarioRunner:
         else:
             if kind == "offboard":
                 pos, vel, yaw = self.stream[1]
+            elif kind == "avoid":  # seed 002's detour: the path's point now, its velocity as feed-forward
+                follow, t0, down, yaw = self.stream[1], self.stream[2], self.stream[3], self.stream[4]
+                if self._avoid_replan_due(t_us):
+                    follow, t0 = self._avoid_plan(follow((t_us - t0) / 1e6)[0], yaw, t_us)
+                    self.stream = ("avoid", follow, t0, down, yaw)
+                (n, e), (vn, ve), _ = follow((t_us - t0) / 1e6)
+                pos, vel = (n, e, down), (vn, ve, 0.0)
             else:
                 fn, t0 = self.stream[1], self.stream[2]
                 pos, vel, yaw = fn((t_us - t0) / 1e6)
@@ -113,6 +122,8 @@ class ScenarioRunner:
             elif act == "attitude":
                 self.stream = ("attitude", (math.radians(a.get("roll_deg", 0.0)), math.radians(a.get("pitch_deg", 0.0)),
                                             math.radians(a.get("yaw_deg", 0.0)), float(a.get("thrust", NAN))))
+            elif act == "avoid":
+                self.stream = self._avoid(a, ev.t_us)
             else:
                 name = a.get("name", "seed000")
                 if name not in TRAJECTORIES:
@@ -141,6 +152,42 @@ class ScenarioRunner:
                 raise ScenarioError(f"unknown fault {a['name']!r} (one of {sorted(FAULTS)})")
             d.set_fault(a["name"], float(a.get("value", 1.0)))
         self.results.append((ev.t_us / 1e6, act, result))
+
+    def _avoid(self, a: dict, t_us: int):
+        """Seed 002's navigation from the offboard hover point: detect the obstacles in the vehicle's
+        range image (OBSTACLE_DISTANCE as a client reads it), plan boundary points around them to
+        the goal, fly the path at speed_m_s (tools/avoidance.py)."""
+        from ..avoidance import DETECTORS, PathFollower, Pose, RangeScan, plan_path, scan_from_obstacle_distance
+
+        if self.stream is None or self.stream[0] != "offboard":
+            raise ScenarioError(f"{self.sc.name}: avoid at {t_us / 1e6:g} s needs an offboard hover first "
+                                "(the point it starts from)")
+        pos, _, yaw = self.stream[1]
+        yaw = 0.0 if math.isnan(yaw) else yaw
+        self._avoid_cfg = a
+        self._known = []
+        follow, t0 = self._avoid_plan((pos[0], pos[1]), yaw, t_us)
+        return ("avoid", follow, t0, float(a["goal_ned_m"][2]), yaw)
+
+    def _avoid_plan(self, here, yaw: float, t_us: int):
+        """Detect (from `here`, the point the vehicle is flying), merge with what was seen, plan to the goal."""
+        from ..avoidance import DETECTORS, PathFollower, Pose, RangeScan, merge, plan_path, scan_from_obstacle_distance
+
+        a = self._avoid_cfg
+        msg = self.d.obstacle_distance()
+        scan = scan_from_obstacle_distance(msg) if msg is not None else RangeScan((), (), 0.0, 0.0)
+        found = DETECTORS[a.get("detector", "geometric")]().detect(scan, Pose(here[0], here[1], yaw))
+        self._known = merge(self._known, found)
+        goal = a["goal_ned_m"]
+        path = plan_path(here, (goal[0], goal[1]), self._known, float(a.get("clearance_m", 1.5)))
+        self.detections.append((t_us / 1e6, list(self._known), path))
+        self._last_plan_us = t_us
+        return PathFollower(here, path, float(a.get("speed_m_s", 1.0))), t_us
+
+    def _avoid_replan_due(self, t_us: int) -> bool:
+        follow, t0 = self.stream[1], self.stream[2]
+        return (t_us - self._last_plan_us >= AVOID_REPLAN_US and follow.on_last_leg((t_us - t0) / 1e6)
+                and not follow((t_us - t0) / 1e6)[2])
 
     def _mission_items(self, items):
         """Scenario mission items -> MAVLink mission item tuples (frame GLOBAL_RELATIVE_ALT_INT)."""

@@ -19,6 +19,7 @@ VEC3 = s.Vec(3)
 HOME = s.Vec(3)  # components checked in `check` (latitude, longitude, altitude)
 MISSION_CMDS = ("takeoff", "waypoint", "loiter", "land", "rtl", "speed")
 TRAJECTORY_NAMES = ("seed000", "circle")
+DETECTOR_NAMES = ("geometric",)  # tools/avoidance.py DETECTORS
 CONTROLLERS = {"pid": 0, "euler-pid": 1, "backstepping": 2, "seed001": 3}  # ATT_CTRL_MODE
 MOTOR_MODELS = ("lag", "dc", "ideal")
 INITIAL_KEYS = ("initial_pos_ned_m", "initial_vel_ned_m_s", "initial_attitude_deg", "initial_rates_deg_s")
@@ -39,6 +40,8 @@ EVENTS = s.Tagged("action", {
     "trajectory": s.Table({"name": s.Str(TRAJECTORY_NAMES)}),
     "attitude": s.Table({"roll_deg": s.Num(-180, 180), "pitch_deg": s.Num(-90, 90), "yaw_deg": NUM,
                          "thrust": s.Num(0, 1)}),
+    "avoid": s.Table({"goal_ned_m": VEC3, "speed_m_s": s.Num(0, 20, lo_open=True), "clearance_m": s.Num(0, 50),
+                      "detector": s.Str(DETECTOR_NAMES)}, required=("goal_ned_m",)),
     "offboard_stop": s.Table({}),
     "goto": s.Table({"ned_m": VEC3}, required=("ned_m",)),
     "mission": s.Table({"items": s.List(MISSION_ITEM, min_len=1)}, required=("items",)),
