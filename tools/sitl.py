@@ -52,6 +52,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--mavlink", action="append", default=[], metavar="URL", help="extra fcu MAVLink endpoint")
     p.add_argument("--realtime", action="store_true", help="free-running physics and a real-time fcu loop")
     p.add_argument("--no-noise", action="store_true", help="noise-free sensors")
+    p.add_argument("--world", default=None, metavar="WORLD",
+                   help="obstacles and a range sensor: a .json / .toml world file (sim/world.py), a JSON document, "
+                        "or a scenario whose [[obstacles]] / [range_sensor] to take (e.g. seed002-avoidance)")
     p.add_argument("--wind", type=at.ned, default="0,0,0", help="constant wind N,E,D m/s")
     p.add_argument("--gust-std", type=at.non_negative, default=0.0, help="gust standard deviation m/s")
     p.add_argument("--slow-start", action="store_true", help="model a realistic PX4-like start (GPS, EKF)")
@@ -104,7 +107,8 @@ def spec_from_args(args) -> VehicleSpec:
             ensure_snapshot_dir(args.snapshot_dir)
         except (SnapshotError, OSError) as e:
             raise at.InputError(f"--snapshot-dir {args.snapshot_dir}: {e}") from None
-    return VehicleSpec(airframe=args.airframe, instance=args.instance, seed=args.seed, speed=args.speed,
+    world = world_doc(args.world) if args.world else None
+    return VehicleSpec(airframe=args.airframe, instance=args.instance, seed=args.seed, speed=args.speed, world=world,
                        link=args.link, baud=args.baud, home=args.home, log_dir=args.log_dir, duration_s=args.duration,
                        params_file=args.params, param_set=params, mavlink=list(args.mavlink),
                        realtime=args.realtime, noise=not args.no_noise, wind_ned_m_s=args.wind,
@@ -112,6 +116,30 @@ def spec_from_args(args) -> VehicleSpec:
                        gps_fix_delay_s=8.0 if args.slow_start else 0.0, gcs_link_spec=args.gcs_link,
                        api_link_spec=args.api_link, gcs_serial_baud=args.gcs_serial, signing_key=args.signing_key,
                        state_dir=state_dir, clean_state=args.clean, snapshot_dir=args.snapshot_dir)
+
+
+def world_doc(text: str) -> dict:
+    """--world: a world document (checked), from a JSON document or file, a TOML world file, or a scenario's keys."""
+    from fcuemu.sim.world import WorldError, load_world
+
+    from .scenario.format import ScenarioError, load
+
+    try:
+        if text.lstrip().startswith("{") or text.endswith(".json"):
+            return load_world(text).to_doc()
+        try:
+            doc = load(text).world_doc()
+        except ScenarioError:
+            if text.endswith(".toml") and os.path.isfile(text):
+                return load_world(text).to_doc()
+            raise
+    except WorldError as e:
+        raise at.InputError(str(e)) from None
+    except ScenarioError as e:
+        raise at.InputError(f"--world {text}: {e}") from None
+    if not doc:
+        raise at.InputError(f"--world {text}: the scenario has no [[obstacles]] or [range_sensor]")
+    return doc
 
 
 def print_connect_info(v) -> None:

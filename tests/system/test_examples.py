@@ -66,8 +66,22 @@ CASES = {
     "calibration": (10.0, 240, ["gyro calibration done", "back orientation detected", "accelerometer calibration done",
                                 "magnetometer calibration done", "level horizon calibration done",
                                 "CAL_ACC0_{XOFF"]),
+    # seed 002's navigation: the vehicle has seed002-avoidance's obstacles and range sensor
+    "avoidance": (4.0, 240, ["connect-to-armable", "range image: 72 sectors of 5 deg", "in air at",
+                             "detected an obstacle at N", "boundary point", "reached the goal N 25 E 0 (2 obstacles passed)",
+                             "landed and disarmed"]),
 }
 STATEFUL = {"log_files", "ftp", "shell", "calibration"}
+NATIVE_ONLY = {"avoidance"}  # reads OBSTACLE_DISTANCE with the native binding's MavlinkDirect plugin
+
+
+def _world(name: str):
+    """The vehicle's world for an example that needs one (the built-in scenario's)."""
+    if name != "avoidance":
+        return None
+    from fcuemu.tools.scenario.format import load
+
+    return load("seed002-avoidance").world_doc()
 
 
 def _run_example(binding: str, name: str, v) -> tuple[str, float]:
@@ -99,7 +113,10 @@ def _tail(out: str, n: int = 60) -> str:
 @pytest.mark.parametrize("binding", ["native", "grpc"])
 def test_example(binding, name, vehicle_factory, tmp_path):
     speed, _, milestones = CASES[name]
-    v = vehicle_factory(speed=speed, state_dir=str(tmp_path / "state") if name in STATEFUL else None)
+    if binding != "native" and name in NATIVE_ONLY:
+        pytest.skip(f"{name}.py exists for the native binding only")
+    v = vehicle_factory(speed=speed, state_dir=str(tmp_path / "state") if name in STATEFUL else None,
+                        world=_world(name))
     out, wall = _run_example(binding, name, v)
     for text in milestones:
         assert text in out, f"{binding}/{name}.py never printed {text!r}:\n{_tail(out)}"

@@ -38,6 +38,10 @@ def _files(tmp_path) -> dict:
         "params_typo.toml": "duration_s = 2.0\n[params]\nMPC_XY_VEL_MAXX = 5.0\n",
         "params_range.toml": "duration_s = 2.0\n[params]\nMPC_XY_VEL_MAX = 500.0\n",
         "params_str.toml": 'duration_s = 2.0\n[params]\nMPC_XY_VEL_MAX = "fast"\n',
+        "obstacle_key.toml": 'duration_s = 2.0\n[[obstacles]]\ntype = "cylinder"\ncenter_ne_m = [1, 2]\nradius = 1\n',
+        "avoid_goal.toml": 'duration_s = 2.0\n[[events]]\nt = 1.0\naction = "avoid"\n',
+        "world_cone.json": '{"obstacles": [{"type": "cone"}]}',
+        "world_sectors.json": '{"range_sensor": {"sectors": 80}}',
         "event_field.toml": 'duration_s = 2.0\n[[events]]\nt = 1.0\naction = "takeoff"\nalt_mm = 5\n',
         "event_action.toml": 'duration_s = 2.0\n[[events]]\nt = 1.0\naction = "tekeoff"\n',
         "event_no_t.toml": 'duration_s = 2.0\n[[events]]\naction = "arm"\n',
@@ -131,6 +135,12 @@ CASES = [
     (["sitl", "--airframe", "{af_key.toml}"], "body.mas_kg: unknown field"),
     (["sitl", "--airframe", "{af_mass.toml}"], "bodyy: unknown field"),
     (["sitl", "--airframe", "{af_neg.toml}"], "body.mass_kg: must be positive"),
+    # -- fcuemu sitl --world: obstacles and the range sensor
+    (["sitl", "--world", "{world_cone.json}"], "obstacles[0].type: unknown type 'cone'"),
+    (["sitl", "--world", "{world_sectors.json}"], "range_sensor.sectors: must be an integer in [1, 72]"),
+    (["sitl", "--world", "hover"], "--world hover: the scenario has no [[obstacles]] or [range_sensor]"),
+    (["sitl", "--scenario", "{obstacle_key.toml}"], "obstacles[0].radius: unknown key"),
+    (["sitl", "--scenario", "{avoid_goal.toml}"], "events[0].goal_ned_m: missing"),
     # -- fcuemu sitl --scenario: scenario files
     (["sitl", "--scenario", "hovr"], "no scenario 'hovr' (did you mean 'hover'?)"),
     (["sitl", "--scenario", "{dur_abc.toml}"], "duration_s: must be a number"),
