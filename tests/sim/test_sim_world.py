@@ -110,3 +110,21 @@ def test_an_open_field_computes_nothing():
     assert p.sample_ranges() is None and p.clearance_m == math.inf and not p.collision
     p.step(4000)
     assert p.take_world_events() == ()
+
+
+def test_a_snapshot_carries_the_world_the_contact_and_the_range_noise():
+    from fcuemu.sim import snapshot as sim_snapshot
+
+    ring = RangeSensor(noise_std_m=0.05)
+    a = _plant(World((CYL,), ring), noise=True, seed=2, pos=(8.85, 0.0, -2.0))
+    assert a.collision
+    a.take_world_events()
+    a.step(4000)
+    part = sim_snapshot.capture(a, 1)
+    b = _plant(World((CYL,), ring), noise=True, seed=2)
+    sim_snapshot.restore(part, b, "test")
+    assert b.collision and b.collisions == 1 and b.take_world_events() == ()
+    for _ in range(30):
+        a.step(4000)
+        b.step(4000)
+        assert a.sample_ranges() == b.sample_ranges()
