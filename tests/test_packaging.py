@@ -11,7 +11,7 @@ import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 FOLDERS = ("fcu", "sim", "groundstation", "tools", "iolib")
-DATA = (".toml", ".md")
+DATA = (".toml", ".md", ".onnx", ".json")
 
 
 @pytest.fixture(scope="module")

@@ -13,8 +13,9 @@ A run replans on the way (`merge` keeps what was seen before): an obstacle hidde
 one is found once the vehicle is past it; a new plan starts only on a leg towards the goal, never
 in the middle of a detour.
 
-The detector interface (`Detector.detect(scan, pose) -> [Detection]`) is what a learned detector
-implements too (seed 002 uses a CNN); the geometric one models each obstacle as a cylinder: a run of
+The detector interface (`Detector.detect(scan, pose) -> [Detection]`) is what the learned detector
+(tools/detector/, seed 002 uses a CNN) implements too; `fcuemu.tools.detector.DETECTORS` names them.
+The geometric one models each obstacle as a cylinder: a run of
 adjacent sectors that see something, its nearest range d and its angular width 2a give the radius
 r = d sin a / (1 - sin a) and the centre at d + r along the run's middle bearing. A run seen only in part
 (next to a nearer one that hides the rest, or at the edge of a limited field of view) is left for a
@@ -131,7 +132,7 @@ class GeometricDetector:
         return False
 
 
-DETECTORS = {"geometric": GeometricDetector}
+
 
 
 def plan_path(start_ne, goal_ne, detections, clearance_m: float = 1.0, max_detours: int = 8) -> list:

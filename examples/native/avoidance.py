@@ -7,7 +7,7 @@ one's centre and radius, fly around them on boundary points to a goal (mavsdk na
 The vehicle needs a range sensor and obstacles (`fcuemu sitl --speed 4 --world seed002-avoidance`: that
 scenario's pillar, wall and rangefinder ring): the fcu streams the sensor as OBSTACLE_DISTANCE, read here with MAVSDK's MavlinkDirect
 plugin. The detector, planner and merge are fcuemu's (`fcuemu.tools.avoidance`: the Detector interface,
-the geometric detector by default); flying is plain MAVSDK offboard: position setpoints on a point kept
+the geometric detector; `DETECTORS["learned"]` is the CNN of tools/detector/, with onnxruntime); flying is plain MAVSDK offboard: position setpoints on a point kept
 LEAD_M ahead of the vehicle along the planned path. It looks again every second while on the leg to the
 goal, so an obstacle hidden at first is passed as well. A "Collision: ..." STATUSTEXT from the vehicle
 fails the run. Exits 0 on success, 1 on failure.
@@ -27,7 +27,8 @@ from mavsdk.asyncio.plugins.offboard import OffboardAsync
 from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
 from mavsdk.plugins.offboard import PositionNedYaw
 
-from fcuemu.tools.avoidance import DETECTORS, Pose, merge, plan_path, scan_from_obstacle_distance
+from fcuemu.tools.avoidance import Pose, merge, plan_path, scan_from_obstacle_distance
+from fcuemu.tools.detector import DETECTORS
 
 URL = sys.argv[1] if len(sys.argv) > 1 else "udpin://0.0.0.0:14540"
 GOAL_NE = (float(sys.argv[2]), float(sys.argv[3])) if len(sys.argv) > 3 else (25.0, 0.0)

@@ -52,7 +52,8 @@ Actions and their fields:
             the first one also switches to OFFBOARD),
   trajectory (name = "seed000"; streamed like offboard, reference for the assertions),
   attitude (roll_deg, pitch_deg, yaw_deg, thrust = hover if absent; SET_ATTITUDE_TARGET, streamed like offboard),
-  avoid (goal_ned_m, speed_m_s = 1, clearance_m = 1.5, detector = "geometric": seed 002's navigation from the
+  avoid (goal_ned_m, speed_m_s = 1, clearance_m = 1.5, detector = "geometric" | "learned" (onnxruntime):
+         seed 002's navigation from the
          offboard hover point: the obstacles found in the range image, boundary points around them, the path
          flown at speed_m_s; tools/avoidance.py),
   offboard_stop, goto (ned_m: fly there in Hold via DO_REPOSITION),

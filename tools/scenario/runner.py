@@ -157,8 +157,6 @@ class ScenarioRunner:
         """Seed 002's navigation from the offboard hover point: detect the obstacles in the vehicle's
         range image (OBSTACLE_DISTANCE as a client reads it), plan boundary points around them to
         the goal, fly the path at speed_m_s (tools/avoidance.py)."""
-        from ..avoidance import DETECTORS, PathFollower, Pose, RangeScan, plan_path, scan_from_obstacle_distance
-
         if self.stream is None or self.stream[0] != "offboard":
             raise ScenarioError(f"{self.sc.name}: avoid at {t_us / 1e6:g} s needs an offboard hover first "
                                 "(the point it starts from)")
@@ -171,7 +169,8 @@ class ScenarioRunner:
 
     def _avoid_plan(self, here, yaw: float, t_us: int):
         """Detect (from `here`, the point the vehicle is flying), merge with what was seen, plan to the goal."""
-        from ..avoidance import DETECTORS, PathFollower, Pose, RangeScan, merge, plan_path, scan_from_obstacle_distance
+        from ..avoidance import PathFollower, Pose, RangeScan, merge, plan_path, scan_from_obstacle_distance
+        from ..detector import DETECTORS
 
         a = self._avoid_cfg
         msg = self.d.obstacle_distance()

@@ -19,7 +19,7 @@ VEC3 = s.Vec(3)
 HOME = s.Vec(3)  # components checked in `check` (latitude, longitude, altitude)
 MISSION_CMDS = ("takeoff", "waypoint", "loiter", "land", "rtl", "speed")
 TRAJECTORY_NAMES = ("seed000", "circle")
-DETECTOR_NAMES = ("geometric",)  # tools/avoidance.py DETECTORS
+DETECTOR_NAMES = ("geometric", "learned")  # tools/detector DETECTORS
 CONTROLLERS = {"pid": 0, "euler-pid": 1, "backstepping": 2, "seed001": 3}  # ATT_CTRL_MODE
 MOTOR_MODELS = ("lag", "dc", "ideal")
 INITIAL_KEYS = ("initial_pos_ned_m", "initial_vel_ned_m_s", "initial_attitude_deg", "initial_rates_deg_s")
@@ -96,6 +96,13 @@ def check(raw: dict, path: str) -> dict:
         for j, item in enumerate(ev.get("items", [])):
             if item["cmd"] == "speed" and "speed_m_s" not in item:
                 raise s.SchemaError(f"{path}: events[{i}].items[{j}].speed_m_s: missing (a speed item needs it)")
+    for i, ev in enumerate(doc.get("events", [])):
+        if ev["action"] == "avoid" and ev.get("detector") == "learned":
+            import importlib.util
+
+            if importlib.util.find_spec("onnxruntime") is None:
+                raise s.SchemaError(f"{path}: events[{i}].detector: the learned detector needs onnxruntime: "
+                                    "pip install 'fcuemu[learned]'")
     for i, a in enumerate(doc.get("assert", [])):
         check_signal(a["signal"], f"{path}: assert[{i}].signal")
         if isinstance(a.get("ref"), str):
