@@ -39,6 +39,8 @@ from .sensors.readings import (ACCEL_BITS, BARO_BITS, GYRO_BITS, MAG_BITS, GpsRe
 __all__ = ["Plant", "PlantConfig", "Truth", "BatteryReading", "SensorReading", "GpsReading", "FAULTS",
            "FailureError"]
 
+CONTACT_M = 1e-6  # touching: the vehicle's sphere within this of an obstacle's surface
+RELEASE_M = 0.05  # a contact ends once the sphere is this far from the surface
 FAULTS = tuple(WIRE_FAULTS)  # the faults the plant models, by the names the wire contract gives them
 _MOTOR_UNIT, _BATTERY_UNIT = FAILURE_UNITS["motor"], FAILURE_UNITS["battery"]
 _WRONG = FAILURE_TYPES["wrong"]
@@ -367,12 +369,17 @@ class Plant:
         self._battery.step(k1 * w1 * w1 * w1 + k2 * w2 * w2 * w2 + k3 * w3 * w3 * w3 + k4 * w4 * w4 * w4, h)
 
     def _check_contact(self, h: float = 0.0) -> None:
-        """Clearance to the nearest obstacle; a new contact is reported once (an event), with the
-        vehicle time at the end of this physics step."""
+        """Clearance to the nearest obstacle; in contact the vehicle is put back on the obstacle's surface
+        and loses its speed into it (a plastic contact, as the ground's); a new contact is reported once
+        (an event), with the vehicle time at the end of this physics step."""
         x = self._x
-        d, k = self.config.world.nearest(x[0], x[1], -x[PZ])
+        world = self.config.world
+        d, k = world.nearest(x[0], x[1], -x[PZ])
         self._clearance = d - self._arm_r
-        hit = self._clearance < 0.0
+        # in contact from touching until 5 cm clear: a vehicle scraping along a wall is one contact
+        hit = self._clearance < CONTACT_M or (self._collision and self._clearance < RELEASE_M)
+        if self._clearance < 0.0:
+            self._push_out(world, -self._clearance)
         if hit and not self._collision:
             self._collisions += 1
             t_us = self.time_us + int(round(h * 1e6))
@@ -380,10 +387,33 @@ class Plant:
             self._world_events.append((t_us, 2, f"Collision: {self.config.world.describe(k)} at {v:.1f} m/s"))
         self._collision = hit
 
+    def _push_out(self, world, depth: float) -> None:
+        """Move the vehicle `depth` along the obstacle's outward normal; remove the velocity into it."""
+        x = self._x
+        n, e, a = x[0], x[1], -x[PZ]
+        eps = 1e-5
+        gn = world.distance_m(n + eps, e, a) - world.distance_m(n - eps, e, a)
+        ge = world.distance_m(n, e + eps, a) - world.distance_m(n, e - eps, a)
+        ga = world.distance_m(n, e, a + eps) - world.distance_m(n, e, a - eps)
+        norm = math.sqrt(gn * gn + ge * ge + ga * ga)
+        if norm == 0.0:
+            return
+        un, ue, ud = gn / norm, ge / norm, -ga / norm  # outward, NED
+        x = list(x)
+        x[0] += un * depth
+        x[1] += ue * depth
+        x[PZ] += ud * depth
+        v_in = x[VX] * un + x[VY] * ue + x[VZ] * ud
+        if v_in < 0.0:
+            x[VX] -= v_in * un
+            x[VY] -= v_in * ue
+            x[VZ] -= v_in * ud
+        self._x = x
+
     # -- outputs ------------------------------------------------------------
     @property
     def collision(self) -> bool:
-        """The vehicle (a sphere of its arm radius) touches an obstacle now."""
+        """The vehicle (a sphere of its arm radius) touches an obstacle now (pressed against it, or hitting it)."""
         return self._collision
 
     @property
@@ -393,7 +423,8 @@ class Plant:
 
     @property
     def clearance_m(self) -> float:
-        """Distance from the vehicle's sphere to the nearest obstacle (negative in contact; inf: none)."""
+        """Distance from the vehicle's sphere to the nearest obstacle, before any push-out this step
+        (negative: it went into one; inf: no obstacles)."""
         return self._clearance
 
     def take_world_events(self) -> list:

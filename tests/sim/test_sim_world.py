@@ -99,7 +99,9 @@ def test_flying_into_an_obstacle_is_a_collision_reported_once():
     p.set_rotor_speed_command([p.airframe.hover_omega_rad_s()] * 4)
     for _ in range(300):
         p.step(4000)
-    assert p.collision and p.collisions == 1 and p.clearance_m < 0.0
+    assert p.collision and p.collisions == 1 and abs(p.clearance_m) < 1e-3
+    # a plastic contact: put back on the wall, its speed into the wall gone
+    assert p.x[0] == pytest.approx(9.0 - 0.225, abs=1e-3) and p.x[3] <= 1e-9
     (t_us, severity, text), = p.take_world_events()
     assert severity == 2 and re.fullmatch(r"Collision: obstacle 0 \(cylinder\) at 1\.\d m/s", text)
     assert 0 < t_us < p.time_us and p.take_world_events() == ()

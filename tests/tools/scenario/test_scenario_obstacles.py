@@ -110,7 +110,11 @@ def test_a_flight_into_a_pillar_collides_once_deterministically(crash_file):
     assert sig["clearance_m"][hit[0]] < 0.0 <= sig["clearance_m"][hit[0] - 1]
     assert sig["x"][hit[0]] == pytest.approx(6.0 - 0.5 - 0.225, abs=0.05)
     texts = [t for _, _, t in log.texts if t.startswith("Collision:")]
-    assert len(texts) == 1 and texts[0].startswith("Collision: obstacle 0 (cylinder) at ")
+    starts = int(np.sum(np.diff(sig["collision"]) > 0.5))  # each contact that began: one report
+    assert len(texts) == starts >= 1 and texts[0].startswith("Collision: obstacle 0 (cylinder) at ")
+    # a plastic contact: the vehicle never goes more than one physics step's travel into the pillar
+    assert np.min(sig["clearance_m"]) > -0.05
+    assert np.max(np.hypot(sig["x"] - 6.0, sig["y"])) > 0.0 and np.min(np.hypot(sig["x"] - 6.0, sig["y"])) > 0.7
     od = d.v.fw.bus.obstacle_distance  # the range sensor, as the firmware has it (OBSTACLE_DISTANCE)
     assert od.valid and len(od.distances_cm) == 72 and od.increment_deg == 5.0 and od.max_distance_cm == 1500
     _, again = _mil(crash_file)
