@@ -115,7 +115,7 @@ class PilDriver:
         spec.airframe, spec.seed, spec.home, spec.noise = sc.airframe, sc.seed, sc.home, sc.noise
         spec.wind_ned_m_s, spec.gust_std_m_s, spec.log_dir = sc.wind_ned_m_s, sc.gust_std_m_s, self.log_dir
         spec.motor_model = sc.motor_model
-        spec.world = sc.world_doc() or None
+        spec.world = sc.world_doc() or spec.world  # the scenario's world, else the vehicle's own (sitl --world)
         spec.init_pos_ned_m, spec.init_vel_ned_m_s = sc.initial_pos_ned_m, sc.initial_vel_ned_m_s
         spec.init_attitude_deg, spec.init_rates_deg_s = sc.initial_attitude_deg, sc.initial_rates_deg_s
         spec.param_set = {**spec.param_set, **p}

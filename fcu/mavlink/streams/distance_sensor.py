@@ -1,5 +1,7 @@
 """DISTANCE_SENSOR: the range sensor's forward sector (the one nearest the nose), orientation forward."""
 
+import math
+
 from ..dialect import mavlink as m
 
 MSG = "DISTANCE_SENSOR"
@@ -24,8 +26,6 @@ def build(v):
     k = forward_sector(od)
     if k is None:
         return None
-    import math
-
     fov = math.radians(od.increment_deg)
     return m.MAVLink_distance_sensor_message(od.time_us // 1000, od.min_distance_cm, od.max_distance_cm,
                                              od.distances_cm[k], od.sensor_type, 0, m.MAV_SENSOR_ROTATION_NONE,
