@@ -4,6 +4,14 @@
     description = "..."
     airframe = "luukkonen"          # stock name or a path
     controller = "pid"              # pid (PX4 cascade) | euler-pid | backstepping   (ATT_CTRL_MODE 0/1/2)
+    [[obstacles]]                   # optional: obstacles on the ground plane (sim/world.py), N, E in m
+    type = "cylinder"               #   cylinder: center_ne_m, radius_m, height_m
+    center_ne_m = [10, 0]           #   box: center_ne_m, size_m = [length, width, height], yaw_deg
+    radius_m = 1.0
+    height_m = 8.0
+    [range_sensor]                  # optional: a rangefinder ring / forward depth sensor (OBSTACLE_DISTANCE)
+    rate_hz = 10.0                  #   fov_deg (360: a ring), sectors (<= 72), max_range_m, min_range_m,
+    sectors = 72                    #   noise_std_m (seeded; none when noise = false)
     preset = ""                     # optional gain preset: "seed000" (usable backstepping c1..c6 of seed 000),
                                     #   "seed000-table3" (its Table III as printed; needs motor_model = "ideal")
     duration_s = 25.0
@@ -44,6 +52,10 @@ Actions and their fields:
             the first one also switches to OFFBOARD),
   trajectory (name = "seed000"; streamed like offboard, reference for the assertions),
   attitude (roll_deg, pitch_deg, yaw_deg, thrust = hover if absent; SET_ATTITUDE_TARGET, streamed like offboard),
+  avoid (goal_ned_m, speed_m_s = 1, clearance_m = 1.5, detector = "geometric" | "learned" (onnxruntime):
+         seed 002's navigation from the
+         offboard hover point: the obstacles found in the range image, boundary points around them, the path
+         flown at speed_m_s; tools/avoidance.py),
   offboard_stop, goto (ned_m: fly there in Hold via DO_REPOSITION),
   mission (items = [{cmd = "takeoff"|"waypoint"|"loiter"|"land"|"rtl"|"speed", ned_m/alt_m, hold_s, speed_m_s}]),
   mission_start, wind (wind_ned_m_s, gust_std_m_s),
@@ -70,7 +82,7 @@ from .schema import CONTROLLERS, INITIAL_KEYS
 
 BUILTIN_DIR = os.path.join(os.path.dirname(__file__), "builtin")
 PERIOD_US = 4000
-ACTIONS = {"arm", "disarm", "takeoff", "land", "rtl", "hold", "mode", "param", "offboard", "trajectory", "attitude",
+ACTIONS = {"arm", "disarm", "takeoff", "land", "rtl", "hold", "mode", "param", "offboard", "trajectory", "attitude", "avoid",
            "offboard_stop", "goto", "mission", "mission_start", "wind", "fault"}
 ASSERT_KEYS = {"signal", "ref", "after_s", "before_s", "max_abs_error", "rmse_max", "max_deviation", "min", "max",
                "final_abs_error", "overshoot_pct_max", "settle_s_max", "step_t", "settle_band_pct", "name"}
@@ -125,6 +137,26 @@ class Scenario:
     path: str = ""
     start_from: str = ""  # a snapshot file (absolute path once parsed)
     given: frozenset = frozenset()  # the keys the file gave (start_from: what applies after the restore)
+    obstacles: list = field(default_factory=list)  # [[obstacles]] as given (sim/world.py's documents)
+    range_sensor: dict | None = None
+
+    def world_doc(self) -> dict:
+        """The world of the scenario as sim/world.py's document ({} when it has none)."""
+        doc = {}
+        if self.obstacles:
+            doc["obstacles"] = [dict(o) for o in self.obstacles]
+        if self.range_sensor is not None:
+            doc["range_sensor"] = dict(self.range_sensor)
+        return doc
+
+    def world(self):
+        """A sim.world.World, or None (an open field: the plant computes nothing)."""
+        doc = self.world_doc()
+        if not doc:
+            return None
+        from fcuemu.sim.world import parse_world
+
+        return parse_world(doc, self.path or self.name)
 
     @property
     def duration_us(self) -> int:
@@ -249,6 +281,8 @@ def parse(raw: dict, path: str = "<scenario>") -> Scenario:
     if sc.preset:
         sc.all_params()  # a preset the controller has not: say so now
     _initial_state(sc, raw, fail)
+    sc.obstacles = [dict(o) for o in raw.get("obstacles", [])]
+    sc.range_sensor = dict(raw["range_sensor"]) if "range_sensor" in raw else None
     for i, ev in enumerate(raw.get("events", [])):
         action = ev["action"]
         if action == "fault":
@@ -273,7 +307,7 @@ def parse(raw: dict, path: str = "<scenario>") -> Scenario:
 
 # with start_from, the snapshot's: its vehicle, noise streams and state
 SNAPSHOT_OWNS = ("seed", "home", "noise", "controller", "preset", "motor_model", *INITIAL_KEYS,
-                 "initial_rates_random_deg_s")
+                 "initial_rates_random_deg_s", "obstacles", "range_sensor")
 
 
 def _snapshot_file(sc: Scenario, name: str, path: str, fail) -> str:

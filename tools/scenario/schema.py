@@ -10,6 +10,8 @@ from __future__ import annotations
 from fcuemu.iolib import schema as s
 from fcuemu.iolib.argtypes import suggest
 from fcuemu.iolib.wire import FAILURE_TYPES, FAILURE_UNITS, FAULTS, PX4_MODES
+from fcuemu.sim.airframe import MOTOR_MODELS
+from fcuemu.sim.world import WORLD
 
 CONTROLLERS = {"pid": 0, "euler-pid": 1, "backstepping": 2, "seed001": 3}  # -> ATT_CTRL_MODE
 INITIAL_KEYS = ("initial_pos_ned_m", "initial_vel_ned_m_s", "initial_attitude_deg", "initial_rates_deg_s")
@@ -20,6 +22,7 @@ VEC3 = s.Vec(3)
 HOME = s.Vec(3)  # components checked in `check` (latitude, longitude, altitude)
 MISSION_CMDS = ("takeoff", "waypoint", "loiter", "land", "rtl", "speed")
 TRAJECTORY_NAMES = ("seed000", "circle")
+DETECTOR_NAMES = ("geometric", "learned")  # tools/detector DETECTORS
 
 MISSION_ITEM = s.Table({"cmd": s.Str(MISSION_CMDS), "ned_m": VEC3, "alt_m": NUM, "hold_s": NONNEG,
                         "radius_m": NONNEG, "speed_m_s": POS}, required=("cmd",))
@@ -37,6 +40,8 @@ EVENTS = s.Tagged("action", {
     "trajectory": s.Table({"name": s.Str(TRAJECTORY_NAMES)}),
     "attitude": s.Table({"roll_deg": s.Num(-180, 180), "pitch_deg": s.Num(-90, 90), "yaw_deg": NUM,
                          "thrust": s.Num(0, 1)}),
+    "avoid": s.Table({"goal_ned_m": VEC3, "speed_m_s": s.Num(0, 20, lo_open=True), "clearance_m": s.Num(0, 50),
+                      "detector": s.Str(DETECTOR_NAMES)}, required=("goal_ned_m",)),
     "offboard_stop": s.Table({}),
     "goto": s.Table({"ned_m": VEC3}, required=("ned_m",)),
     "mission": s.Table({"items": s.List(MISSION_ITEM, min_len=1)}, required=("items",)),
@@ -59,8 +64,6 @@ TOLERANCE = s.Table({"abs": NONNEG, "rel": NONNEG})
 
 def scenario_schema() -> s.Table:
     from ..pil.compare import GROUPS
-    from fcuemu.sim.airframe import MOTOR_MODELS
-
     from ..airframes import PRESETS
 
     return s.Table({
@@ -71,6 +74,7 @@ def scenario_schema() -> s.Table:
         "assert": s.List(ASSERTION), "tolerances": s.Table({g: TOLERANCE for g in GROUPS}),
         "start_from": s.Str(nonempty=True), "motor_model": s.Str(MOTOR_MODELS),
         **{k: VEC3 for k in INITIAL_KEYS}, "initial_rates_random_deg_s": s.Num(0, 2000),
+        "obstacles": WORLD.fields["obstacles"], "range_sensor": WORLD.fields["range_sensor"],
     })
 
 
@@ -81,6 +85,10 @@ def check(raw: dict, path: str) -> dict:
         for i, (name, lo, hi) in enumerate((("latitude", -90, 90), ("longitude", -180, 180),
                                             ("altitude", -1000, 100_000))):
             s.Num(lo, hi).check(doc["home"][i], f"home[{i}] ({name})", _raiser(path))
+    if "obstacles" in doc or "range_sensor" in doc:  # the checks beyond each field's (min below max range)
+        from fcuemu.sim.world import parse_world
+
+        parse_world({k: doc[k] for k in ("obstacles", "range_sensor") if k in doc}, path)
     check_params(doc.get("params", {}), f"{path}: params")
     for i, ev in enumerate(doc.get("events", [])):
         if ev["action"] == "param":
@@ -88,6 +96,13 @@ def check(raw: dict, path: str) -> dict:
         for j, item in enumerate(ev.get("items", [])):
             if item["cmd"] == "speed" and "speed_m_s" not in item:
                 raise s.SchemaError(f"{path}: events[{i}].items[{j}].speed_m_s: missing (a speed item needs it)")
+    for i, ev in enumerate(doc.get("events", [])):
+        if ev["action"] == "avoid" and ev.get("detector") == "learned":
+            import importlib.util
+
+            if importlib.util.find_spec("onnxruntime") is None:
+                raise s.SchemaError(f"{path}: events[{i}].detector: the learned detector needs onnxruntime: "
+                                    "pip install 'fcuemu[learned]'")
     for i, a in enumerate(doc.get("assert", [])):
         check_signal(a["signal"], f"{path}: assert[{i}].signal")
         if isinstance(a.get("ref"), str):
