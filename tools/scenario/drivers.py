@@ -31,7 +31,7 @@ class MilDriver:
         p.update(params or {})
         self.v = MilVehicle(sc.airframe, seed=sc.seed, params=p, home=sc.home, noise=sc.noise,
                             wind_ned_m_s=sc.wind_ned_m_s, gust_std_m_s=sc.gust_std_m_s, quantize=quantize,
-                            motor_model=sc.motor_model, initial=sc.initial_state())
+                            motor_model=sc.motor_model, initial=sc.initial_state(), world=sc.world())
         self.q = self.v.q
         self._offboard_handler = OffboardHandler(self.v.fw, lambda severity, text: None)
         self._pos_target = Wire(mavlink.MAVLink_set_position_target_local_ned_message, quantize)
@@ -70,6 +70,14 @@ class MilDriver:
     def offboard_attitude(self, roll, pitch, yaw, thrust) -> None:
         self._offboard(self._att_target, attitude_target_args(self.v.fw.time_us // 1000, 1, roll, pitch, yaw, thrust))
 
+    def obstacle_distance(self):
+        """OBSTACLE_DISTANCE as the vehicle would answer a REQUEST_MESSAGE now (None: no range data)."""
+        from types import SimpleNamespace
+
+        from fcuemu.fcu.mavlink.streams import obstacle_distance
+
+        return obstacle_distance.build(SimpleNamespace(bus=self.v.fw.bus))
+
     def upload_mission(self, items) -> None:
         q = self.q
         self.v.fw.mission.replace(
@@ -107,6 +115,7 @@ class PilDriver:
         spec.airframe, spec.seed, spec.home, spec.noise = sc.airframe, sc.seed, sc.home, sc.noise
         spec.wind_ned_m_s, spec.gust_std_m_s, spec.log_dir = sc.wind_ned_m_s, sc.gust_std_m_s, self.log_dir
         spec.motor_model = sc.motor_model
+        spec.world = sc.world_doc() or spec.world  # the scenario's world, else the vehicle's own (sitl --world)
         spec.init_pos_ned_m, spec.init_vel_ned_m_s = sc.initial_pos_ned_m, sc.initial_vel_ned_m_s
         spec.init_attitude_deg, spec.init_rates_deg_s = sc.initial_attitude_deg, sc.initial_rates_deg_s
         spec.param_set = {**spec.param_set, **p}
@@ -138,6 +147,13 @@ class PilDriver:
 
     def offboard_attitude(self, roll, pitch, yaw, thrust) -> None:
         self.v.offboard_attitude(roll, pitch, yaw, thrust)
+
+    def obstacle_distance(self):
+        """The vehicle's OBSTACLE_DISTANCE now (REQUEST_MESSAGE); None when it has no range data."""
+        try:
+            return self.v.request("OBSTACLE_DISTANCE", timeout_s=2.0)
+        except VehicleError:
+            return None
 
     def upload_mission(self, items) -> None:
         self.v.upload_mission(items)
