@@ -131,11 +131,12 @@ class SimVehicle:
             self.stop()
             raise
 
-    def stop(self) -> None:
+    def stop(self, grace_s: float = 2.0) -> None:
+        """SIGTERM the processes; SIGKILL what is left after `grace_s` (ProcessGroup.stop)."""
         if self.conn is not None:
             self.conn.close()
             self.conn = None
-        self.group.stop()
+        self.group.stop(grace_s)
         if self._own_snapshot_dir is not None:
             shutil.rmtree(self._own_snapshot_dir, ignore_errors=True)
 

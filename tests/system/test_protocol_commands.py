@@ -100,9 +100,10 @@ def test_message_requests_intervals_and_services(vehicle_factory):
     link = Link(v.link_port("extra0"))
     link.wait_armable()
     # REQUEST_MESSAGE works for every message the vehicle can send; one that describes a state the
-    # vehicle is not in (an orbit: ORBIT_EXECUTION_STATUS) is refused for now (TEMPORARILY_REJECTED).
+    # vehicle is not in (an orbit) or a sensor it has not (a range sensor: none without a world) is
+    # refused for now (TEMPORARILY_REJECTED).
     for name, msg_id in sorted(MSG_IDS.items()):
-        if name == "ORBIT_EXECUTION_STATUS":
+        if name in ("ORBIT_EXECUTION_STATUS", "DISTANCE_SENSOR", "OBSTACLE_DISTANCE"):
             assert link.request(msg_id, "none")[0].result == TEMP
             continue
         ack, msg = link.request(msg_id, name)

@@ -72,7 +72,7 @@ class Hover:
 
     def finish(self) -> dict:
         """Stop the vehicle; (fcu summary, sim summary, [per window (alt error m, drift m, vehicle s)])."""
-        self.v.stop()
+        self.v.stop(grace_s=10.0)  # time for the summaries (link counters) on a loaded machine
         for c in self.v.group.children.values():
             c.proc.wait()
         import time
