@@ -17,7 +17,8 @@ _KINDS = {"fence": (mavlink.MAV_MISSION_TYPE_FENCE, "geofence", 0),
           "rally": (mavlink.MAV_MISSION_TYPE_RALLY, "rally points", 1)}
 
 
-def _load(kind: str, path: str) -> list:
+def load_items(kind: str, path: str) -> list:
+    """The fence's or the rally points' items of a .plan file (GcsError, exit 5, for a bad one)."""
     try:
         return fenceplan.load(path)[_KINDS[kind][2]]
     except PlanError as e:
@@ -25,7 +26,7 @@ def _load(kind: str, path: str) -> list:
 
 
 def _upload(kind: str, s: Session, a) -> dict:
-    items = _load(kind, a.file)
+    items = getattr(a, "preloaded", {}).get("items") or load_items(kind, a.file)
     mt, what, _ = _KINDS[kind]
     t0 = time.monotonic()
     try:

@@ -28,6 +28,13 @@ def _snapshot_dir(s: Session, a) -> str:
     return d
 
 
+def _read(path: str):
+    try:
+        return snap.read(path)
+    except snap.SnapshotError as e:
+        raise GcsError(EXIT_FILE, str(e)) from None
+
+
 def _do(s: Session, action: int, slot: int, what: str) -> float:
     res = s.cmd.long(SNAPSHOT_CMD, float(action), float(slot))
     _expect_ok(what, res)
@@ -52,14 +59,11 @@ def cmd_snapshot_save(s: Session, a) -> dict:
 def cmd_snapshot_load(s: Session, a) -> dict:
     slot = a.slot
     if a.file:
-        try:
-            meta, parts = snap.read(a.file)
-        except snap.SnapshotError as e:
-            raise GcsError(EXIT_FILE, str(e)) from None
+        meta, parts = getattr(a, "preloaded", {}).get("snapshot") or _read(a.file)
         slot = LOAD_SLOT if a.slot is None else a.slot
         snap.write(snap.slot_path(_snapshot_dir(s, a), slot), meta, parts, durable=False)
     elif slot is None:
-        raise GcsError(EXIT_FILE, "snapshot load: give FILE or --slot N")
+        raise GcsError(EXIT_FILE, "give FILE or --slot N")
     t = _do(s, SNAPSHOT_LOAD, slot, "snapshot load")
     s.out.line(f"restored t = {t:.3f} s (paused)" + (f" from {a.file}" if a.file else f" from slot {slot}"))
     return {"slot": slot, "time_s": t, "file": a.file}

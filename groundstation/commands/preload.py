@@ -56,6 +56,27 @@ def preload(a) -> None:
             except planfile.PlanError as e:
                 raise GcsError(EXIT_USAGE, str(e)) from None
         _writable(a.file, "the mission to")
+    elif cmd in ("fence", "rally"):
+        sub = getattr(a, f"{cmd}_command", None)
+        if sub == "upload":
+            from .cmd_fence import load_items
+
+            got["items"] = load_items(cmd, a.file)
+        elif sub == "download" and a.file:
+            _writable(a.file, f"the {cmd} to")
+    elif cmd == "snapshot":
+        sub = getattr(a, "snapshot_command", None)
+        if sub == "load" and a.file:
+            from fcuemu.iolib import snapshot as snap
+
+            try:
+                got["snapshot"] = snap.read(a.file)
+            except snap.SnapshotError as e:
+                raise GcsError(EXIT_FILE, str(e)) from None
+        elif sub == "load" and a.slot is None:
+            raise GcsError(EXIT_USAGE, "give FILE or --slot N")
+        elif sub == "save" and a.file:
+            _writable(a.file, "the snapshot to")
     elif cmd == "param" and sub in ("load", "diff"):
         got["params"] = _read_params(a.file)
     elif cmd == "param" and sub == "save":

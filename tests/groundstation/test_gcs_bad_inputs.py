@@ -101,6 +101,14 @@ CASES = [
     (["plot", "{garbage.tlog}", "ATTITUDE.roll", "-o", "{dir}/p.png"], FILE, "garbage.tlog: not a tlog"),
     (["plot", "{garbage.tlog}", "ATTITUDE"], FILE, "expected MESSAGE.field"),
     (["plot", "{garbage.tlog}", "ATTITUDE.roll", "-o", "{dir}/absent/dir/p.png"], FILE, "cannot write the plot"),
+    (["fence", "upload", "{dir}/absent.plan"], FILE, "absent.plan"),
+    (["fence", "upload", "{bad.plan}"], FILE, "bad.plan"),
+    (["rally", "upload", "{bad_json.plan}"], FILE, "bad_json.plan"),
+    (["fence", "download", "{dir}/absent/dir/f.plan"], FILE, "absent/dir"),
+    (["snapshot", "load", "{garbage.tlog}"], FILE, "garbage.tlog"),
+    (["snapshot", "load", "{dir}/absent.snap"], FILE, "absent.snap"),
+    (["snapshot", "load"], USAGE, "give FILE or --slot N"),
+    (["snapshot", "save", "{dir}/absent/dir/s.snap"], FILE, "absent/dir"),
 ]
 
 
