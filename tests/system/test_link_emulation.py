@@ -178,8 +178,10 @@ def test_link_down_longer_than_com_dl_loss_t_in_flight_returns_and_the_user_take
         ctl.expect("HEARTBEAT", 30.0, lambda h: h.get_srcComponent() == 1 and h.custom_mode == _mode(AUTO, RTL),
                    "RTL after the data link loss")
         dt = (ctl.last_boot_ms - t_down) / 1000.0
-        # The last heartbeat through came up to one heartbeat period (1 vehicle s) before the link went down.
-        assert 4.0 <= dt <= 6.5, f"RTL {dt:.2f} vehicle s after the link went down (COM_DL_LOSS_T 5 s)"
+        # The last heartbeat through came about one heartbeat period (1 vehicle s) before the link went down,
+        # more when the heartbeat thread is starved on a loaded machine (the vehicle runs on meanwhile);
+        # never later than COM_DL_LOSS_T after the link went down.
+        assert 3.0 <= dt <= 6.5, f"RTL {dt:.2f} vehicle s after the link went down (COM_DL_LOSS_T 5 s)"
         ctl.text("Connection to ground station lost")
         ctl.text("Data link regained", 30.0)
         t_back = ctl.last_boot_ms

@@ -87,13 +87,16 @@ def test_offboard_stream_tracking_and_loss(vehicle_factory):
     link.keep("setpoint", 0.05, setpoint)
     link.pump(0.3)
     assert link.set_mode(OFFBOARD).result == m.MAV_RESULT_ACCEPTED
-    pos = link.expect("LOCAL_POSITION_NED", 30.0, lambda p: math.dist((p.x, p.y, p.z), target) < 0.3,
-                      "LOCAL_POSITION_NED at the offboard setpoint")
+    # (settled there: when the stream began in vehicle time depends on the wall clock, so the first
+    # sample within 0.3 m may still be on the way in)
+    pos = link.expect("LOCAL_POSITION_NED", 30.0, lambda p: math.dist((p.x, p.y, p.z), target) < 0.3
+                      and math.hypot(p.vx, p.vy) < 0.5, "LOCAL_POSITION_NED settled at the offboard setpoint")
     att = link.expect("ATTITUDE")
     assert abs(math.degrees(att.yaw) - 30.0) < 3.0
     echo = link.expect("POSITION_TARGET_LOCAL_NED")
     assert math.dist((echo.x, echo.y, echo.z), target) < 1e-3 and abs(echo.yaw - math.radians(30.0)) < 1e-3
-    assert math.hypot(pos.vx, pos.vy) < 0.5
+    still = link.expect("LOCAL_POSITION_NED", 5.0, lambda p: p.time_boot_ms >= pos.time_boot_ms + 1000)
+    assert math.dist((still.x, still.y, still.z), target) < 0.3  # and it stays
     # Stop the stream: Hold (COM_OBL_RC_ACT 0) after COM_OF_LOSS_T = 1 s of vehicle time.
     link.stop("setpoint")
     t_lost = link.last_boot_ms
