@@ -109,12 +109,10 @@ def _tail(out: str, n: int = 60) -> str:
     return "\n".join(lines[-n:])
 
 
-@pytest.mark.parametrize("name", list(CASES))
-@pytest.mark.parametrize("binding", ["native", "grpc"])
+@pytest.mark.parametrize("binding, name", [(b, n) for n in CASES for b in ("native", "grpc")
+                                           if b == "native" or n not in NATIVE_ONLY])
 def test_example(binding, name, vehicle_factory, tmp_path):
     speed, _, milestones = CASES[name]
-    if binding != "native" and name in NATIVE_ONLY:
-        pytest.skip(f"{name}.py exists for the native binding only")
     v = vehicle_factory(speed=speed, state_dir=str(tmp_path / "state") if name in STATEFUL else None,
                         world=_world(name))
     out, wall = _run_example(binding, name, v)
