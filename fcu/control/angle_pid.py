@@ -31,11 +31,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .attitude import euler_rates, quat_to_euler, wrap_pi
-from .pid import Pid, PidGains
+from .attitude import EulerPidController
+from .pid import PidGains
 
 Vec3 = tuple[float, float, float]
-Quat = tuple[float, float, float, float]
 MIN_TILT_COS = 0.5  # the thrust rule's divisor is floored here (60 deg): at most twice the setpoint
 
 
@@ -66,37 +65,17 @@ def tilt_thrust(thrust: float, roll: float, pitch: float) -> float:
     return 1.0 if t > 1.0 else (0.0 if t < 0.0 else t)
 
 
-class AnglePidController:
-    """Seed 001's angle PD/PID: desired attitude, Euler angles and body rates -> body torque (N m)."""
+class AnglePidController(EulerPidController):
+    """Seed 001's angle PD/PID: desired attitude, Euler angles and body rates -> body torque (N m).
+    The Euler PID's law (attitude.py) with one gain set shared by the three axes."""
 
-    __slots__ = ("gains", "pids", "_I", "sat_pos", "sat_neg")
+    __slots__ = ()
 
     def __init__(self, gains: AnglePidGains = AnglePidGains()):
-        self.pids = tuple(Pid(PidGains(1.0)) for _ in range(3))
-        self.sat_pos = (False, False, False)
-        self.sat_neg = (False, False, False)
-        self.set_gains(gains)
+        super().__init__(gains)
 
     def set_gains(self, g: AnglePidGains) -> None:
         self.gains = g
         self._I = g.inertia
         for p in self.pids:
             p.set_gains(PidGains(g.kp, g.ki, g.kd, 0.0, g.int_lim))
-
-    def reset(self) -> None:
-        for p in self.pids:
-            p.reset()
-
-    def update(self, qd: Quat, euler: Vec3, rates: Vec3, dt: float, yawspeed_ff: float = 0.0,
-               landed: bool = False) -> Vec3:
-        rd, pd, yd = quat_to_euler(qd)
-        r, p, y = euler
-        er = euler_rates(r, p, rates)
-        ff = yawspeed_ff if yawspeed_ff == yawspeed_ff else 0.0
-        sp_, sn_ = self.sat_pos, self.sat_neg
-        I = self._I
-        integ = not landed
-        p0, p1, p2 = self.pids
-        return (I[0] * p0.update(rd, r, dt, sp_[0], sn_[0], er[0], 0.0, integ),
-                I[1] * p1.update(pd, p, dt, sp_[1], sn_[1], er[1], 0.0, integ),
-                I[2] * p2.update(y + wrap_pi(yd - y), y, dt, sp_[2], sn_[2], er[2], ff, integ))
