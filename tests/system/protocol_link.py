@@ -26,7 +26,8 @@ class Link:
         self.sysid, self.compid = sysid, compid
         self.texts: list[str] = []
         self._chunks: dict = {}
-        self.periodic: dict = {}  # name -> [interval s, callable, last sent]: streams kept up while waiting
+        self.periodic: dict = {}  # name -> [interval s, callable, last sent, vehicle ms then]: streams kept up
+        self.last_sent_boot_ms: dict = {}  # name -> vehicle time (last_boot_ms) when the stream last sent
         self.last_boot_ms = 0  # vehicle time of the newest message that carried one
         self.target = None
         deadline = time.monotonic() + 15.0
@@ -47,8 +48,10 @@ class Link:
         """Call `fn` every `interval_s` wall seconds while waiting for messages (a stream)."""
         self.periodic[name] = [interval_s, fn, 0.0]
 
-    def stop(self, name: str) -> None:
+    def stop(self, name: str) -> int:
+        """Stop a stream; returns the vehicle time (ms, as last heard) of its last message."""
         self.periodic.pop(name, None)
+        return self.last_sent_boot_ms.get(name, self.last_boot_ms)
 
     def pump(self, seconds: float) -> None:
         """Keep the streams going for `seconds` of wall time, reading whatever arrives."""
@@ -64,10 +67,11 @@ class Link:
                 return None
             if self.periodic:
                 now = time.monotonic()
-                for entry in self.periodic.values():
+                for name, entry in self.periodic.items():
                     if now - entry[2] >= entry[0]:
                         entry[2] = now
                         entry[1]()
+                        self.last_sent_boot_ms[name] = self.last_boot_ms
             msg = self.conn.recv_match(blocking=True, timeout=min(left, 0.02 if self.periodic else 0.2))
             if msg is None:
                 continue

@@ -98,12 +98,14 @@ def test_offboard_stream_tracking_and_loss(vehicle_factory):
     still = link.expect("LOCAL_POSITION_NED", 5.0, lambda p: p.time_boot_ms >= pos.time_boot_ms + 1000)
     assert math.dist((still.x, still.y, still.z), target) < 0.3  # and it stays
     # Stop the stream: Hold (COM_OBL_RC_ACT 0) after COM_OF_LOSS_T = 1 s of vehicle time.
-    link.stop("setpoint")
-    t_lost = link.last_boot_ms
-    _wait_mode(link, _mode(AUTO, LOITER), 5.0)
+    # Dated in vehicle time at both ends: the last setpoint sent, and the failsafe's STATUSTEXT (sent at
+    # the transition; the 1 Hz HEARTBEAT would add up to a second of its own).
+    t_lost = link.stop("setpoint")
+    link.expect("STATUSTEXT", 5.0, lambda s: "offboard setpoints lost" in s.text, "offboard-loss STATUSTEXT")
     dt = (link.last_boot_ms - t_lost) / 1000.0
-    assert 0.9 <= dt <= 1.6, f"Hold {dt:.2f} vehicle s after the last setpoint (COM_OF_LOSS_T 1 s)"
-    link.text("offboard setpoints lost")
+    print(f"offboard loss: failsafe {dt:.3f} vehicle s after the last setpoint")
+    assert 0.9 <= dt <= 1.6, f"failsafe {dt:.2f} vehicle s after the last setpoint (COM_OF_LOSS_T 1 s)"
+    _wait_mode(link, _mode(AUTO, LOITER), 5.0)
     # Again with COM_OBL_RC_ACT = Land: the vehicle lands and disarms itself.
     _set(link, "COM_OBL_RC_ACT", 4, INT32)
     link.keep("setpoint", 0.05, setpoint)
