@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 import struct
 
 from pymavlink.dialects.v20 import common as mavlink
@@ -40,6 +41,11 @@ class Encoder:
         self.crc_extra = bytes((msg_class.crc_extra,))
         self.msgid = msg_class.id
         self.arrays = any(n > 1 for n in self.lengths)
+        # The constructor's defaults (MAVLink 2 extension fields), for arguments left out.
+        params = list(inspect.signature(msg_class.__init__).parameters.values())[1:]
+        self.n_fields = len(params)
+        self.n_required = sum(1 for p in params if p.default is inspect.Parameter.empty)
+        self.defaults = tuple(None if p.default is inspect.Parameter.empty else p.default for p in params)
 
     def pack(self, *args) -> bytes:
         mav = self.mav
@@ -47,6 +53,11 @@ class Encoder:
             data = self.msg_class(*args).pack(mav)
             mav.seq = (mav.seq + 1) & 0xFF
             return data
+        if len(args) != self.n_fields:
+            if not self.n_required <= len(args) < self.n_fields:
+                raise TypeError(f"{self.msg_class.msgname}: {len(args)} fields given, "
+                                f"{self.n_required}..{self.n_fields} expected")
+            args = args + self.defaults[len(args):]
         if self.arrays:
             values = []
             for w, n in zip(self.wire_to_ctor, self.lengths):

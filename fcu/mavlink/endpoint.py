@@ -22,11 +22,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .dialect import mavlink
-from .linkspec import parse_link_spec, split_url
+from fcuemu.iolib.fast import Encoder
 from fcuemu.iolib.transport import open_transport
 from fcuemu.iolib.wire import LINK_CONTROL_CMD, SIM_COMMANDS
 
+from .dialect import mavlink
+from .linkspec import parse_link_spec, split_url
 
 
 # The acks that still leave a link without signal (failure mavlink_signal off): the harness's commands.
@@ -86,6 +87,7 @@ class Endpoint:
         self._out: list[bytes] = []  # queued frames (queue / flush)
         self._out_len = 0
         self.link_spec = None  # linkspec.LinkSpec from `URL;spec`, or None
+        self._encoders: dict = {}  # message class -> iolib.fast.Encoder on this link's codec
 
     @classmethod
     def open(cls, name: str, url: str, sysid: int, compid: int = 1, tlog=None,
@@ -226,9 +228,19 @@ class Endpoint:
         self._out.append(buf)
         self._out_len += len(buf)
 
+    def queue_fields(self, cls, fields) -> None:
+        """`queue(cls(*fields))` without building the message: packed by the fast path (iolib.fast,
+        byte-identical to pymavlink; a signing link is packed by pymavlink)."""
+        enc = self._encoders.get(cls)
+        if enc is None:
+            enc = self._encoders[cls] = Encoder(cls, self.mav)
+        self.queue_packed(enc.pack(*fields))
+
     def queue_packed(self, buf: bytes) -> None:
         """A frame already packed with this endpoint's codec (the iolib.fast encoders), sent with the
         next `flush()` like `queue`d messages."""
+        if self.signal_lost:
+            return
         self.stats.tx_msgs += 1
         self.stats.tx_bytes += len(buf)
         if self.tlog is not None:

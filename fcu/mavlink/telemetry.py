@@ -105,7 +105,7 @@ class Telemetry:
         if state != self._mission_state:
             self._mission_state = state
             links.broadcast(self.mission_current())
-        built = {}
+        built = {}  # fields of each stream due on this tick, built once for every link
         wall = None
         for ls in links:
             if t_us < ls.next_any_us:
@@ -116,11 +116,11 @@ class Telemetry:
                 due = nxt[name]
                 if t_us >= due:
                     due = nxt[name] = t_us + interval if t_us - due > interval else due + interval
-                    msg = built.get(name, _UNBUILT)
-                    if msg is _UNBUILT:
-                        msg = built[name] = STREAMS[name].build(self)
-                    if msg is not None:
-                        ls.ep.queue(msg)
+                    f = built.get(name, _UNBUILT)
+                    if f is _UNBUILT:
+                        f = built[name] = STREAMS[name].fields(self)
+                    if f is not None:
+                        ls.ep.queue_fields(STREAMS[name].CLASS, f)
                         if name == "HEARTBEAT":
                             if wall is None:
                                 wall = time.monotonic()

@@ -24,6 +24,13 @@ def running_vehicle(**kw):
 
 
 @pytest.fixture
+def vehicle_run():
+    """`running_vehicle` itself, for a test that starts and stops vehicles one after another (a test
+    module cannot import it: `conftest` names whichever test folder's conftest was imported first)."""
+    return running_vehicle
+
+
+@pytest.fixture
 def vehicle_factory():
     with contextlib.ExitStack() as stack:
         yield lambda **kw: stack.enter_context(running_vehicle(**kw))

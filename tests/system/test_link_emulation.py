@@ -203,10 +203,8 @@ def test_link_down_longer_than_com_dl_loss_t_in_flight_returns_and_the_user_take
         ctl.close()
 
 
-def _delivered(seed, tmp, spec="loss=0.3,burst=2,latency=40ms,jitter=20ms,baud=57600"):
+def _delivered(running_vehicle, seed, tmp, spec="loss=0.3,burst=2,latency=40ms,jitter=20ms,baud=57600"):
     """(msgid, seq) of every frame that reached a listener through an emulated udpout link, up to 5 vehicle s."""
-    from conftest import running_vehicle
-
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     sock.bind(("127.0.0.1", 0))
     sock.settimeout(0.5)
@@ -238,10 +236,10 @@ def _delivered(seed, tmp, spec="loss=0.3,burst=2,latency=40ms,jitter=20ms,baud=5
     return out
 
 
-def test_lockstep_emulation_is_deterministic_from_the_seed(tmp_path):
-    a = _delivered(11, tmp_path)
-    b = _delivered(11, tmp_path)
-    c = _delivered(12, tmp_path)
+def test_lockstep_emulation_is_deterministic_from_the_seed(tmp_path, vehicle_run):
+    a = _delivered(vehicle_run, 11, tmp_path)
+    b = _delivered(vehicle_run, 11, tmp_path)
+    c = _delivered(vehicle_run, 12, tmp_path)
     assert len(a) > 100
     assert a == b, "same seed, same frames through the link"
     assert a != c

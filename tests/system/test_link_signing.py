@@ -84,8 +84,8 @@ class Client:
 
 
 def test_signing_set_up_over_a_trusted_link_rejects_unsigned_and_replays_and_survives_a_restart(
-        tmp_path):
-    from conftest import running_vehicle
+        tmp_path, vehicle_run):
+    running_vehicle = vehicle_run
 
     params = str(tmp_path / "vehicle.params.json")
     links = ["udpin:127.0.0.1:0;trusted", "udpin:127.0.0.1:0"]  # a cable stand-in, and the radio

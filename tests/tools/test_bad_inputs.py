@@ -237,6 +237,7 @@ CASES = [
     (["bench", "--runs", "0"], "--runs"),
     (["bench", "--only", "lockstepudp"], "--only: unknown benchmark 'lockstepudp' (did you mean 'lockstep_udp'?)"),
     (["bench", "--seconds", "-1"], "--seconds"),
+    (["bench", "--campaign-runs", "1"], "--campaign-runs"),
     (["soak", "--frames", "-1"], "--frames"),
     (["soak", "--cycles", "0"], "--cycles"),
     (["soak", "--only", "fuz"], "did you mean 'fuzz'"),

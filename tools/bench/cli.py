@@ -1,6 +1,11 @@
 """`fcuemu bench`: measure speed and write BENCHMARKS.md (medians of several runs, min and max shown).
 
-    fcuemu bench [--runs 3] [--seconds 60] [--out BENCHMARKS.md] [--only lockstep_udp,mil,...]
+    fcuemu bench [--runs 3] [--seconds 60] [--out BENCHMARKS.md] [--only sitl_udp,mil,...]
+
+The goals are for what users run: `fcuemu sitl --speed 0` with both links on and a client listening
+on each, start-up included (sitl_udp, sitl_serial); the lockstep_* figures are the flight alone with
+the GCS link off, kept beside them. A fixed pure-Python loop (users.reference_loop_ms) is timed before
+every run, so that figures from different machines (or a loaded one) can be compared.
 
 Benchmarks, not tests: the machines are shared and noisy, so nothing here passes or fails;
 the goals are printed beside the numbers.
@@ -17,14 +22,15 @@ import sys
 import time
 
 GOALS = {
-    "lockstep_udp_rtf": (">=", 50.0, "x"), "lockstep_pty_rtf": (">=", 40.0, "x"), "mil_rtf": (">=", 200.0, "x"),
+    "sitl_udp_rtf": (">=", 50.0, "x"), "sitl_serial_rtf": (">=", 40.0, "x"), "mil_rtf": (">=", 200.0, "x"),
     "realtime_p99_us": ("<=", 100.0, "us"), "realtime_missed": ("<=", 0, ""),
     "mavsdk_connect_to_armable_s": ("<=", 2.0, "s"), "mission_upload_100_s": ("<=", 0.5, "s"),
     "first_heartbeat_s": ("<=", 0.3, "s"),
 }
 
 
-BENCHES = ("lockstep_udp", "lockstep_pty", "mil", "micro", "realtime", "mavsdk", "mission", "start", "services")
+BENCHES = ("sitl_udp", "sitl_serial", "lockstep_udp", "lockstep_pty", "mil", "micro", "campaign", "procstart",
+           "realtime", "mavsdk", "mission", "start", "services")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -36,6 +42,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", default="BENCHMARKS.md", help="markdown file to write")
     p.add_argument("--only", default=None, type=at.one_of_list(BENCHES, "benchmark"),
                    help="comma-separated subset: " + ", ".join(BENCHES))
+    p.add_argument("--campaign-runs", type=at.int_range(2, 100_000), default=40,
+                   help="PIL runs of the campaign measurement (the MIL one runs 5 times as many)")
 
 
 def machine() -> str:
@@ -71,7 +79,7 @@ def _stats(values: list) -> dict:
 
 
 def run(args) -> int:
-    from . import clients, lockstep
+    from . import clients, lockstep, users
     from .control import run as control_run
     from .plant import measure as plant_measure
 
@@ -83,18 +91,31 @@ def run(args) -> int:
     notes: dict[str, str] = {}
     t0 = time.monotonic()
 
-    def rep(name, fn, key, note_fn=None):
-        vals, extra = [], None
-        for i in range(args.runs):
+    def rep(name, fn, key, note_fn=None, runs=None):
+        vals, refs, extra = [], [], None
+        runs = runs or args.runs
+        for i in range(runs):
+            refs.append(users.reference_loop_ms())  # the machine's speed just before (load changes it)
             r = fn()
             vals.append(r[key] if isinstance(r, dict) else r)
             extra = r
-            print(f"  {name} run {i + 1}/{args.runs}: {vals[-1]:.3f}", flush=True)
+            print(f"  {name} run {i + 1}/{runs}: {vals[-1]:.3f} (reference loop {refs[-1]:.1f} ms, "
+                  f"load {os.getloadavg()[0]:.1f})", flush=True)
         results[name] = _stats(vals)
+        results[name]["ref_ms"] = statistics.median(refs)
+        results[name]["load"] = os.getloadavg()[0]
         if note_fn and extra:
             notes[name] = note_fn(extra)
 
     print(f"fcuemu bench on {machine()}", flush=True)
+    if "sitl_udp" in wanted:
+        rep("sitl_udp_rtf", lambda: users.sitl_rtf(args.seconds, "udp"), "rtf",
+            lambda r: f"`fcuemu sitl --scenario hover --duration {args.seconds:g} --speed 0`, both links on, a client "
+                      f"listening on each (API {r['api_packets']}, GCS {r['gcs_packets']} datagrams), measured from "
+                      f"the launch to the exit; the flight alone took {r['inside_wall_s']:.2f} s")
+    if "sitl_serial" in wanted:
+        rep("sitl_serial_rtf", lambda: users.sitl_rtf(args.seconds, "serial"), "rtf",
+            lambda r: f"the same with `--link serial`; the flight alone took {r['inside_wall_s']:.2f} s")
     if "lockstep_udp" in wanted:
         rep("lockstep_udp_rtf", lambda: lockstep.lockstep_rtf(args.seconds, "udp"), "rtf",
             lambda r: f"API link delivered {r['api_packets']} datagrams, {r['api_bytes'] / 1e3:.0f} kB")
@@ -106,6 +127,17 @@ def run(args) -> int:
         rep("plant_rk4_us", lambda: plant_measure("luukkonen", 20000, 1), "rk4_us")
         rep("plant_cycle_us", lambda: plant_measure("luukkonen", 20000, 1), "cycle_us")
         rep("control_chain_us", lambda: control_run(20000), "chain.step")
+    if "campaign" in wanted:
+        n = args.campaign_runs
+        rep("campaign_pil_runs_per_min", lambda: users.campaign_runs_per_min(n, mil=False), "runs_per_min",
+            lambda r: f"`fcuemu campaign --jobs 2`, {n} runs of a 7 s take-off and hover (wind, seeds), "
+                      f"engine start-up included", runs=1)
+        rep("campaign_mil_runs_per_min", lambda: users.campaign_runs_per_min(n * 5, mil=True), "runs_per_min",
+            lambda r: f"the same with `--mil`, {n * 5} runs", runs=1)
+    if "procstart" in wanted:
+        rep("fcu_process_start_s", lambda: users.process_start_s("fcu"), "start_s",
+            lambda r: "`python -m fcuemu.fcu --help`: interpreter, imports, argument parser")
+        rep("sim_process_start_s", lambda: users.process_start_s("sim"), "start_s")
     if "realtime" in wanted:
         runs = []
         for i in range(args.runs):
@@ -160,14 +192,19 @@ def write(path: str, results: dict, notes: dict, args, elapsed_s: float) -> None
     lines = [f"<!-- written by `{cmd}` -->", "## Measured", "",
              f"Machine: {machine()}. Commit {rev}. Command: `{cmd}` ({elapsed_s:.0f} s). "
              f"Each number is the median of {args.runs} runs (min .. max).", "",
-             "| measurement | median | min .. max | goal |", "|---|---|---|---|"]
+             "The reference loop (tools/bench/users.py: a fixed pure-Python loop, best of 3, ms) was timed "
+             "before each run: a figure from another machine compares after scaling by the two references.", "",
+             "| measurement | median | min .. max | goal | reference loop ms | load after |",
+             "|---|---|---|---|---|---|"]
     for name, s in results.items():
         goal = GOALS.get(name)
         g = f"{goal[0]} {goal[1]:g} {goal[2]}" if goal else ""
         if goal:
             ok = s["median"] >= goal[1] if goal[0] == ">=" else s["median"] <= goal[1]
             g += " (met)" if ok else " (**not met**)"
-        lines.append(f"| {name} | {s['median']:.3g} | {s['min']:.3g} .. {s['max']:.3g} | {g} |")
+        ref = f"{s['ref_ms']:.1f}" if "ref_ms" in s else ""
+        load = f"{s['load']:.1f}" if "load" in s else ""
+        lines.append(f"| {name} | {s['median']:.3g} | {s['min']:.3g} .. {s['max']:.3g} | {g} | {ref} | {load} |")
     if notes:
         lines += [""] + [f"- {k}: {v}" for k, v in notes.items()]
     section = "\n".join(lines) + "\n"

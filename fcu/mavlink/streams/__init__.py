@@ -1,4 +1,9 @@
-"""Outgoing telemetry, one module per message: `build(v)` translates firmware state into it.
+"""Outgoing telemetry, one module per message: `fields(v)` translates firmware state into it.
+
+Each module gives its message class (`CLASS`) and `fields(v)`, the constructor arguments in
+pymavlink's order (None when it has nothing to say); `build(v)` is the pymavlink message made
+of them. The telemetry task packs the streamed ones from their fields with the fast path
+(iolib.fast.Encoder, byte-identical to pymavlink's packing; signed links go through pymavlink).
 
 `v` is the VehicleInterface: v.bus (the firmware's topics), v.params, v.mission, v.frame,
 v.time_us, v.time_boot_ms(), v.utc_us().
@@ -14,6 +19,16 @@ import importlib
 import pkgutil
 
 from ..dialect import mavlink
+
+
+
+def builder(fields, cls):
+    """`build(v)` for a stream module: its message from its fields (None: nothing to say)."""
+    def build(v):
+        f = fields(v)
+        return None if f is None else cls(*f)
+    return build
+
 
 STREAMS = {}
 for _info in pkgutil.iter_modules(__path__):

@@ -1,11 +1,13 @@
 """BATTERY_STATUS: voltage, current, consumed charge, remaining, charge state."""
 
 from ..dialect import mavlink as m
+from . import builder
 
 MSG = "BATTERY_STATUS"
 
 
-def build(v):
+def fields(v):
+    """The message's constructor arguments (pymavlink's order), or None: nothing to say."""
     b = v.bus.battery
     if not b.valid:
         return None
@@ -20,6 +22,10 @@ def build(v):
         state = m.MAV_BATTERY_CHARGE_STATE_LOW
     else:
         state = m.MAV_BATTERY_CHARGE_STATE_OK
-    return m.MAVLink_battery_status_message(0, m.MAV_BATTERY_FUNCTION_ALL, m.MAV_BATTERY_TYPE_LIPO, 32767, cells,
-                                            int(round(b.current_a * 100)), int(round(b.consumed_mah)), -1,
-                                            int(round(b.remaining * 100)), 0, state)
+    return (0, m.MAV_BATTERY_FUNCTION_ALL, m.MAV_BATTERY_TYPE_LIPO, 32767, cells,
+            int(round(b.current_a * 100)), int(round(b.consumed_mah)), -1,
+            int(round(b.remaining * 100)), 0, state)
+
+
+CLASS = m.MAVLink_battery_status_message
+build = builder(fields, CLASS)

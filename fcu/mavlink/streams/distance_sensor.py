@@ -3,6 +3,7 @@
 import math
 
 from ..dialect import mavlink as m
+from . import builder
 
 MSG = "DISTANCE_SENSOR"
 
@@ -19,7 +20,8 @@ def forward_sector(od) -> int | None:
     return k
 
 
-def build(v):
+def fields(v):
+    """The message's constructor arguments (pymavlink's order), or None: nothing to say."""
     od = v.bus.obstacle_distance
     if not od.valid:
         return None
@@ -27,6 +29,10 @@ def build(v):
     if k is None:
         return None
     fov = math.radians(od.increment_deg)
-    return m.MAVLink_distance_sensor_message(od.time_us // 1000, od.min_distance_cm, od.max_distance_cm,
-                                             od.distances_cm[k], od.sensor_type, 0, m.MAV_SENSOR_ROTATION_NONE,
-                                             255, fov, fov, [0.0, 0.0, 0.0, 0.0], 0)
+    return (od.time_us // 1000, od.min_distance_cm, od.max_distance_cm,
+            od.distances_cm[k], od.sensor_type, 0, m.MAV_SENSOR_ROTATION_NONE,
+            255, fov, fov, [0.0, 0.0, 0.0, 0.0], 0)
+
+
+CLASS = m.MAVLink_distance_sensor_message
+build = builder(fields, CLASS)

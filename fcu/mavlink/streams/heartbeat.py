@@ -1,6 +1,7 @@
 """HEARTBEAT: PX4 identity, base_mode flags and PX4 custom_mode."""
 
 from ..dialect import mavlink as m
+from . import builder
 
 MSG = "HEARTBEAT"
 
@@ -32,7 +33,12 @@ def system_status(bus) -> int:
     return m.MAV_STATE_ACTIVE if vs.armed else m.MAV_STATE_STANDBY
 
 
-def build(v):
+def fields(v):
+    """The message's constructor arguments (pymavlink's order), or None: nothing to say."""
     vs = v.bus.vehicle_status
-    return m.MAVLink_heartbeat_message(m.MAV_TYPE_QUADROTOR, m.MAV_AUTOPILOT_PX4, base_mode(vs), vs.custom_mode,
-                                       system_status(v.bus), 3)
+    return (m.MAV_TYPE_QUADROTOR, m.MAV_AUTOPILOT_PX4, base_mode(vs), vs.custom_mode,
+            system_status(v.bus), 3)
+
+
+CLASS = m.MAVLink_heartbeat_message
+build = builder(fields, CLASS)

@@ -2,6 +2,7 @@
 
 from ...commander import health
 from ..dialect import mavlink as m
+from . import builder
 
 MSG = "SYS_STATUS"
 
@@ -29,7 +30,8 @@ def sensors_health(vs) -> int:
     return h
 
 
-def build(v):
+def fields(v):
+    """The message's constructor arguments (pymavlink's order), or None: nothing to say."""
     b = v.bus.battery
     volt = int(b.voltage_v * 1000) if b.valid else 65535
     present = enabled = PRESENT
@@ -39,7 +41,11 @@ def build(v):
         present |= GEOFENCE
         enabled |= GEOFENCE if gf.action != 0 else 0
         healthy |= GEOFENCE if not gf.breached else 0
-    return m.MAVLink_sys_status_message(
+    return (
         present, enabled, healthy, min(1000, int(10 * v.load_pct())), min(volt, 65535),
         int(b.current_a * 100) if b.valid else -1, int(round(b.remaining * 100)) if b.valid else -1,
         0, 0, 0, 0, 0, 0)
+
+
+CLASS = m.MAVLink_sys_status_message
+build = builder(fields, CLASS)
