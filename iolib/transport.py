@@ -33,6 +33,28 @@ class TransportError(OSError):
     pass
 
 
+class _Spin:
+    """`spin_readable` for any transport with a file descriptor."""
+
+    _spin_poll = None
+
+    def spin_readable(self, spin_s: float) -> bool:
+        """Busy-wait up to `spin_s` for input, yielding the CPU each round; True once some waits.
+        Lockstep's hot path: a peer that is running when the bytes come needs no wake-up, and a
+        wake-up across cores is the dearest part of a cycle (BENCHMARKS.md)."""
+        p = self._spin_poll
+        if p is None:
+            p = self._spin_poll = select.poll()
+            p.register(self.fileno(), select.POLLIN)
+        end = time.perf_counter() + spin_s
+        while True:
+            if p.poll(0):
+                return True
+            if time.perf_counter() >= end:
+                return False
+            os.sched_yield()  # a partner on this core gets to run
+
+
 def parse_url(url: str, default_baud: int = 57600) -> tuple[str, str, int]:
     """(kind, host or device, port or baud): kind in udpin, udpout, tcpin, tcp, serial, other."""
     u = url.strip()
@@ -88,10 +110,9 @@ def open_transport(url: str, default_baud: int = 57600, connect_timeout_s: float
     raise TransportError(f"unsupported MAVLink URL {url!r} (use udpin:, udpout:, tcpin:, tcp:, serial:DEVICE:BAUD)")
 
 
-class _Udp:
+class _Udp(_Spin):
     datagram = True
     _rcvtimeo = None
-    _spin_poll = None
 
     def write(self, data: bytes) -> None:
         self.send(data)
@@ -121,22 +142,6 @@ class _Udp:
             return None
         self._heard(addr)
         return data
-
-    def spin_readable(self, spin_s: float) -> bool:
-        """Busy-wait up to `spin_s` for a datagram, yielding the CPU each round; True once one
-        waits. Lockstep's hot path: a peer that is running when the datagram comes needs no
-        wake-up, and a wake-up across cores is the dearest part of a cycle (BENCHMARKS.md)."""
-        p = self._spin_poll
-        if p is None:
-            p = self._spin_poll = select.poll()
-            p.register(self.sock.fileno(), select.POLLIN)
-        end = time.perf_counter() + spin_s
-        while True:
-            if p.poll(0):
-                return True
-            if time.perf_counter() >= end:
-                return False
-            os.sched_yield()  # a partner on this core gets to run
 
     def recv_datagrams(self) -> list:
         """Every datagram waiting now."""
@@ -382,27 +387,13 @@ class TcpClient(_Stream):
         self.sock.close()
 
 
-class Serial:
-    """A serial device (real, or a pty from `fcuemu vserial`) through pyserial."""
+class _Stream(_Spin):
+    """A byte stream on one file descriptor `_fd` (a serial device, a pty's controlling end)."""
 
-    kind = "serial"
     datagram = False
 
     def write(self, data: bytes) -> None:
         self.send(data)
-
-    def __init__(self, device: str, baud: int):
-        import serial  # pyserial; imported here so UDP-only runs do not pay for it
-
-        try:
-            self.port_obj = serial.Serial(device, baudrate=baud, timeout=0, write_timeout=0)
-        except (serial.SerialException, OSError) as e:
-            raise TransportError(f"cannot open serial port {device}: {e}") from None
-        self.device = device
-        self.baud = baud
-        self.port = None
-        self.description = f"serial:{device}:{baud}"
-        self._fd = self.port_obj.fileno()
 
     def fileno(self) -> int:
         return self._fd
@@ -440,5 +431,50 @@ class Serial:
                 raise
             view = view[n:]
 
+
+class Serial(_Stream):
+    """A serial device (real, or a pty from `fcuemu vserial` or the simulator) through pyserial."""
+
+    kind = "serial"
+
+    def __init__(self, device: str, baud: int):
+        import serial  # pyserial; imported here so UDP-only runs do not pay for it
+
+        try:
+            self.port_obj = serial.Serial(device, baudrate=baud, timeout=0, write_timeout=0)
+        except (serial.SerialException, OSError) as e:
+            raise TransportError(f"cannot open serial port {device}: {e}") from None
+        self.device = device
+        self.baud = baud
+        self.port = None
+        self.description = f"serial:{device}:{baud}"
+        self._fd = self.port_obj.fileno()
+
     def close(self) -> None:
         self.port_obj.close()
+
+
+class PtyDevice(_Stream):
+    """The device side of a serial line the simulator offers: a pseudo-terminal whose terminal end
+    (`device`, /dev/pts/N) the firmware opens as its serial port. Bytes go straight between the two
+    processes, with no pump between them; the line is not throttled (the HIL link in lockstep)."""
+
+    kind = "pty"
+
+    def __init__(self, baud: int):
+        import tty
+
+        self._fd, self._slave = os.openpty()
+        tty.setraw(self._slave)  # no echo, no CR/LF translation: the line is 8-bit clean
+        os.set_blocking(self._fd, False)
+        self.device = os.ttyname(self._slave)  # kept open: our writes wait in the line until it is opened
+        self.baud = baud
+        self.port = None
+        self.description = f"pty:{self.device}"
+
+    def close(self) -> None:
+        for fd in (self._fd, self._slave):
+            try:
+                os.close(fd)
+            except OSError:
+                pass

@@ -15,12 +15,27 @@ from fcuemu.iolib.wire import HIL_BASE_PORT, MAX_INSTANCES
 from .airframe import MOTOR_MODELS
 
 
+def _hil_url(text: str) -> str:
+    scheme, _, rest = text.partition(":")
+    if scheme in ("udp", "udpin"):
+        port = rest.rpartition(":")[2]
+        at.int_range(0, 65535)(port)
+    elif scheme == "pty":
+        if rest:
+            at.int_range(1, 100_000_000)(rest)
+    elif scheme != "serial" or not rest:
+        raise at.ArgumentTypeError(f"{text!r}: use udp:HOST:PORT, serial:DEVICE:BAUD or pty[:BAUD]")
+    return text
+
+
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--airframe", default="luukkonen", help="stock airframe name or a .toml file")
     p.add_argument("--instance", default="0", type=at.auto_or_int(0, MAX_INSTANCES - 1),
                    help=f"N (HIL port {HIL_BASE_PORT}+N) or 'auto' (first free N)")
-    p.add_argument("--hil", default=None, help="HIL link: udp:HOST:PORT (bound here; port 0 = kernel picks) "
-                   f"or serial:DEVICE:BAUD; default udp:127.0.0.1:{HIL_BASE_PORT}+instance")
+    p.add_argument("--hil", default=None, type=_hil_url,
+                   help="HIL link: udp:HOST:PORT (bound here; port 0 = kernel picks), serial:DEVICE:BAUD, or "
+                   "pty[:BAUD] (a serial line offered here: the ready line names its device for the firmware); "
+                   f"default udp:127.0.0.1:{HIL_BASE_PORT}+instance")
     p.add_argument("--sysid", type=at.int_range(1, 255), default=None, help="MAVLink system id (default 1 + instance)")
     p.add_argument("--seed", type=at.int_range(0, 2**63 - 1), default=0)
     p.add_argument("--home", type=at.lat_lon_alt, default="47.397742,8.545594,488.0", help="LAT,LON,ALT_AMSL_M")
@@ -152,6 +167,7 @@ def run(args) -> int:
                    truth_rate_hz=args.truth_rate, duration_s=args.duration, start_paused=args.start_paused,
                    log=log, pair_token=args.pair_token, snapshot_dir=snapshot_dir)
     emit({"event": "ready", "process": "sim", "instance": instance, "hil": transport.description,
+          "device": transport.device if transport.kind == "pty" else None,  # the serial port offered to the fcu
           "port": transport.port, "sysid": sysid, "airframe": airframe.name, "pid": os.getpid()})
     wall0 = time.monotonic()
     try:

@@ -36,7 +36,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from fcuemu.iolib.fast import Decoder, Encoder
 from fcuemu.iolib.spin import SpinGovernor
-from fcuemu.iolib.transport import UdpIn, open_transport
+from fcuemu.iolib.transport import PtyDevice, UdpIn, open_transport
 from fcuemu.iolib.wire import SIM_COMPID
 
 from .commands import SimCommands
@@ -59,14 +59,17 @@ class PeerLost(RuntimeError):
 
 
 def open_hil_transport(url: str):
-    """`udp:HOST:PORT` (bound here; port 0 = the kernel picks) or `serial:DEVICE[:BAUD]`."""
+    """`udp:HOST:PORT` (bound here; port 0 = the kernel picks), `serial:DEVICE[:BAUD]`, or `pty[:BAUD]`:
+    a serial line offered here (a pseudo-terminal; the firmware opens its `device` as a serial port)."""
     scheme, _, rest = url.partition(":")
     if scheme in ("udp", "udpin"):
         host, _, port = rest.rpartition(":")
         return udp_server(host or "127.0.0.1", int(port))
     if scheme == "serial":
         return open_transport(url, default_baud=921600)
-    raise ValueError(f"bad HIL link URL {url!r}: use udp:HOST:PORT or serial:DEVICE:BAUD")
+    if scheme == "pty":
+        return PtyDevice(int(rest) if rest else 921600)
+    raise ValueError(f"bad HIL link URL {url!r}: use udp:HOST:PORT, serial:DEVICE:BAUD or pty[:BAUD]")
 
 
 def udp_server(host: str, port: int) -> UdpIn:

@@ -188,12 +188,16 @@ def start_vehicle(spec: VehicleSpec, group: ProcessGroup | None = None, ready_ti
             os.makedirs(spec.log_dir, exist_ok=True)
         sim_hil = None
         fcu_hil_serial = None
-        if spec.link == "serial":
-            scale = spec.speed if spec.speed > 0 else 0.0
-            group.spawn("vserial", _py("vserial") + ["--baud", str(spec.baud), "--rate-scale", repr(scale)])
+        if spec.link == "serial" and spec.speed > 0:
+            # A paced line: the vserial pump delivers the bytes at the baud rate in vehicle time.
+            group.spawn("vserial", _py("vserial") + ["--baud", str(spec.baud), "--rate-scale", repr(spec.speed)])
             vs = group.wait_ready("vserial", ready_timeout_s)
             sim_hil = f"serial:{vs['a']}:{spec.baud}"
             fcu_hil_serial = f"serial:{vs['b']}:{spec.baud}"
+        elif spec.link == "serial":
+            # Lockstep as fast as it goes: the line is not throttled, so no pump; the sim offers a
+            # pseudo-terminal and the fcu opens it as its serial port (its ready line names it).
+            sim_hil = f"pty:{spec.baud}"
         elif spec.link != "udp":
             raise LaunchError(f"unknown link {spec.link!r} (udp or serial)")
         gcs_pair = None
@@ -225,6 +229,8 @@ def start_vehicle(spec: VehicleSpec, group: ProcessGroup | None = None, ready_ti
             spawn_fcu(int(spec.instance), f"udpout:127.0.0.1:{HIL_BASE_PORT + int(spec.instance)}")
         sim = group.wait_ready("sim", ready_timeout_s)
         instance = int(sim["instance"])
+        if sim.get("device"):
+            fcu_hil_serial = f"serial:{sim['device']}:{spec.baud}"
         if not early:
             spawn_fcu(instance, fcu_hil_serial or f"udpout:127.0.0.1:{sim['port']}")
         fcu = group.wait_ready("fcu", ready_timeout_s)

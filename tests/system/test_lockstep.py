@@ -42,8 +42,21 @@ def test_speed_0_equals_speed_1():
 
 
 def test_serial_link_equals_udp_link():
+    """As fast as it goes (the sim's pseudo-terminal, no pump) and paced (through the vserial pump)."""
     sc = _short_hover(duration_s=4.0)
-    assert_identical(_pil(sc, link="udp"), _pil(sc, link="serial"))
+    udp = _pil(sc, link="udp")
+    assert_identical(udp, _pil(sc, link="serial"))
+    paced = _short_hover(duration_s=2.0)
+    assert_identical(_pil(paced, link="udp"), _pil(paced, link="serial", speed=1.0))
+
+
+def test_a_lockstep_serial_link_joins_sim_and_fcu_directly(vehicle_factory):
+    """Speed 0: the sim offers a pseudo-terminal, the fcu opens it as its serial port, nothing between."""
+    v = vehicle_factory(link="serial", speed=0.0)
+    device = v.sim_ready["device"]
+    assert device.startswith("/dev/") and v.sim_ready["hil"] == f"pty:{device}"
+    assert "vserial" not in v.group.children
+    assert v.fcu_ready["hil"].startswith(f"serial:{device}:")
 
 
 def test_mil_equals_pil_bit_for_bit():
