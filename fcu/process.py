@@ -226,14 +226,22 @@ class FcuProcess:
     def _service_hil(self) -> None:
         ep = self.hil
         t = ep.transport
-        if not t.datagram:  # a serial line: a byte stream, all through pymavlink
+        if not t.datagram:  # a serial line: a byte stream
             data = t.recv()
             if data:
                 self.last_hil_rx = time.monotonic()
                 ep.stats.rx_bytes += len(data)
-                msgs = ep.parse(data)
+                # The sim writes a cycle's frames at once, the sensor sample last: when the read
+                # ends with it, the sample takes the fast path and the rest goes to pymavlink.
+                split = self._sensor_dec.split_last(data) if ep.mav.buf_len() == 0 else None
+                msgs = ep.parse(split[0] if split is not None else data)
                 if msgs:
                     self._on_hil(msgs)
+                if split is not None:
+                    ep.stats.rx_msgs += 1
+                    if self.tlog is not None:
+                        self.tlog(data[len(split[0]):])
+                    self._on_sample(sensor_from_fields(split[1]))
             return
         # UDP: datagram by datagram; the sensor sample ends a cycle's input (GPS / battery / truth
         # come before it), so stop reading there rather than pay for a read that finds nothing.

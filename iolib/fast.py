@@ -125,6 +125,22 @@ class Decoder:
             return out
         return [flat[s] if n == 1 else list(flat[s:s + n]) for s, n in self.ctor_slices]
 
+    def split_last(self, data: bytes):
+        """(head, fields): `data` ends with one valid frame of this message (MAVLink 2 trims the
+        payload's trailing zeros, so its length is read from each candidate start), `head` being
+        the bytes before it; or None. A byte stream's fast path: one write of a cycle's frames
+        with this message last comes out of the reader's one read."""
+        n = len(data)
+        for plen in range(self.size, 0, -1):
+            start = n - plen - 12
+            if start < 0:
+                continue
+            if data[start] == _STX and data[start + 1] == plen:
+                f = self.fields(data[start:])
+                if f is not None:
+                    return data[:start], f
+        return None
+
     @staticmethod
     def header(data: bytes):
         """(seq, sysid, compid) of a frame accepted by `fields`."""

@@ -194,7 +194,7 @@ class SimLink(SimCommands):
     def _handle(self, data: bytes) -> bool:
         """One datagram (or stream chunk); True if it held the controls answering the current sample."""
         mav = self.mav
-        if self.t.datagram and mav.buf_len() == 0:
+        if mav.buf_len() == 0:  # a datagram, or a read of the line holding just the controls
             f = self._controls_dec.fields(data)  # time_usec, controls, mode, flags
             if f is not None:
                 return self._controls(f[0], f[1], f[2])

@@ -81,6 +81,31 @@ def test_decoder_refuses_what_it_does_not_handle():
     assert dec.fields(signed) is None
 
 
+def test_split_last_finds_the_sample_ending_a_stream_read():
+    """A serial line's cycle: GPS / battery frames, then HIL_SENSOR last (its trailing zeros trimmed
+    to any length); the head goes to pymavlink unchanged, the sample's fields are pymavlink's."""
+    rng = random.Random(3)
+    tx = m.MAVLink(None, srcSystem=1, srcComponent=51)
+    rx = m.MAVLink(None)
+    dec = Decoder(m.MAVLink_hil_sensor_message)
+    cls = m.MAVLink_hil_sensor_message
+    for i in range(500):
+        args = _random_args(cls, rng)
+        if i % 3 == 0:  # trailing fields zero: a shorter payload
+            k = rng.randrange(1, 4)
+            args[-k:] = [0] * k
+        head = b"".join(m.MAVLink_battery_status_message(0, 0, 0, 250, [3700] * 10, 100, 5, -1, 80).pack(tx)
+                        for _ in range(i % 3))
+        sensor = cls(*args).pack(tx)
+        got = dec.split_last(head + sensor)
+        assert got is not None and got[0] == head
+        ref = rx.decode(bytearray(sensor))
+        assert [getattr(ref, n) for n in cls.fieldnames] == got[1]
+    other = m.MAVLink_heartbeat_message(2, 12, 0, 0, 3, 3).pack(tx)
+    for data in (b"", other, sensor[:-1], sensor + other, sensor + b"\x00", bytes(30)):
+        assert dec.split_last(data) is None
+
+
 def test_encoder_defers_to_pymavlink_when_signing():
     a = m.MAVLink(None, srcSystem=1, srcComponent=1)
     for mav in (a,):
