@@ -36,7 +36,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from fcuemu.iolib.fast import Decoder, Encoder
 from fcuemu.iolib.spin import SpinGovernor
-from fcuemu.iolib.transport import UdpIn, open_transport
+from fcuemu.iolib.transport import PtyDevice, UdpIn, open_transport
 from fcuemu.iolib.wire import SIM_COMPID
 
 from .commands import SimCommands
@@ -59,14 +59,17 @@ class PeerLost(RuntimeError):
 
 
 def open_hil_transport(url: str):
-    """`udp:HOST:PORT` (bound here; port 0 = the kernel picks) or `serial:DEVICE[:BAUD]`."""
+    """`udp:HOST:PORT` (bound here; port 0 = the kernel picks), `serial:DEVICE[:BAUD]`, or `pty[:BAUD]`:
+    a serial line offered here (a pseudo-terminal; the firmware opens its `device` as a serial port)."""
     scheme, _, rest = url.partition(":")
     if scheme in ("udp", "udpin"):
         host, _, port = rest.rpartition(":")
         return udp_server(host or "127.0.0.1", int(port))
     if scheme == "serial":
         return open_transport(url, default_baud=921600)
-    raise ValueError(f"bad HIL link URL {url!r}: use udp:HOST:PORT or serial:DEVICE:BAUD")
+    if scheme == "pty":
+        return PtyDevice(int(rest) if rest else 921600)
+    raise ValueError(f"bad HIL link URL {url!r}: use udp:HOST:PORT, serial:DEVICE:BAUD or pty[:BAUD]")
 
 
 def udp_server(host: str, port: int) -> UdpIn:
@@ -191,7 +194,7 @@ class SimLink(SimCommands):
     def _handle(self, data: bytes) -> bool:
         """One datagram (or stream chunk); True if it held the controls answering the current sample."""
         mav = self.mav
-        if self.t.datagram and mav.buf_len() == 0:
+        if mav.buf_len() == 0:  # a datagram, or a read of the line holding just the controls
             f = self._controls_dec.fields(data)  # time_usec, controls, mode, flags
             if f is not None:
                 return self._controls(f[0], f[1], f[2])
