@@ -34,11 +34,21 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--mil", action="store_true", help="model-in-the-loop: in-process runs, no sim/fcu processes")
     p.add_argument("--only", nargs="+", default=None, metavar="RUN_ID", help="run just these (ids or indices)")
     p.add_argument("--list", action="store_true", help="print the runs and exit")
-    p.add_argument("--address", default=None, help="Ray cluster address (default $RAY_ADDRESS, else a local Ray)")
+    p.add_argument("--address", type=_ray_address, default=None,
+                   help="ray: the cluster (auto, HEAD:PORT or ray://HEAD[:PORT]; default $RAY_ADDRESS, else a local Ray)")
     p.add_argument("--timeout", type=at.positive, default=None, help="wall seconds per run attempt (overrides the file)")
     p.add_argument("--retries", type=at.int_range(0, 100), default=None, help="attempts after an error (overrides the file)")
     p.add_argument("--window", type=at.int_range(1, 100_000), default=None, help="ray: tasks in flight (default 2 x CPUs)")
     p.add_argument("--no-report", action="store_true", help="skip the report (results only)")
+
+
+def _ray_address(text: str) -> str:
+    from .engines import check_address
+
+    try:
+        return check_address(text)
+    except ValueError as e:
+        raise at.ArgumentTypeError(str(e)) from None
 
 
 def _stop_on_signal(signum, frame):
@@ -51,6 +61,15 @@ def run(args) -> int:
     except CampaignError as e:
         print(f"fcuemu campaign: {e}", file=sys.stderr)
         return 2
+    if args.address and args.engine != "ray":
+        print("fcuemu campaign: argument --address: a Ray cluster's address, for --engine ray", file=sys.stderr)
+        return 2
+    if args.engine == "ray" and not args.address and os.environ.get("RAY_ADDRESS"):
+        try:
+            args.address = _ray_address(os.environ["RAY_ADDRESS"])
+        except at.ArgumentTypeError as e:
+            print(f"fcuemu campaign: RAY_ADDRESS: {e}", file=sys.stderr)
+            return 2
     if args.mil:
         campaign = campaign.with_mode("mil")
     runs = campaign.expand()
@@ -202,6 +221,8 @@ def _print_summary(rep: dict, paths: dict, t: dict) -> None:
     if rep.get("lockstep_disturbed"):
         print(f"  note: lockstep re-sent steps in {len(rep['lockstep_disturbed'])} runs (a loaded machine; "
               f"re-sent steps are idempotent, the flights are the same; see the report)")
+    if rep.get("retried"):
+        print(f"  retried after an error: {report_mod.retried_text(rep['retried'], limit=5)}")
     for name, d in rep["metrics"].items():
         if d.get("n"):
             print(f"  {name}: p50 {d['p50']:.4g}  p95 {d['p95']:.4g}  max {d['max']:.4g}")

@@ -9,12 +9,15 @@ ray    Ray core tasks (`pip install fcuemu[cluster]`): a local one-node Ray by d
        end), a cluster with RAY_ADDRESS or --address. One task per run attempt, 1 CPU each, at most `window` tasks
        in flight (2 x the CPUs: the queue stays short, so a cancel or a crash loses little).
        A task is `execute.run_one` on the worker node: the same run process, the same isolation,
-       the same result bytes as the local engine. Ray retries a task whose worker dies
-       (max_retries); `ray.cancel` interrupts a task, whose run_one then kills its run. Results
-       travel back to the driver, which writes them: no shared file system is needed.
+       the same result bytes as the local engine, plus the Ray node it ran on (timing.node).
+       A task whose worker or whole node dies comes back as an error (Ray's own task retries are
+       off, so that no retry goes unrecorded) and is retried like any error, on whichever node Ray
+       picks; `ray.cancel` interrupts a task, whose run_one then kills its run. Results travel
+       back to the driver, which writes them: no shared file system is needed.
 
 Retries: an attempt that ends in "error" (its process crashed or was killed, a child died, the
-wall timeout) is tried again up to `retries` times; pass and fail are final and never rerun.
+wall timeout, its Ray worker or node lost) is tried again up to `retries` times; pass and fail are
+final and never rerun. A retried run's result says so: `attempts` and `previous_errors`.
 """
 
 from __future__ import annotations
@@ -127,6 +130,47 @@ def _error(spec: dict, why: str) -> dict:
             "metrics": {}, "refused_commands": [], "timing": {}}
 
 
+RAY_CLIENT_PORT = 10001  # Ray Client's default port (ray://HOST)
+CONNECT_TIMEOUT_S = 60.0  # ray.init against an address that answers but is no Ray would wait for minutes
+
+
+def check_address(text: str) -> str:
+    """A Ray address as --address / RAY_ADDRESS take it: 'auto' (the cluster this node belongs to),
+    HOST:PORT (the head's GCS, from a node of the cluster) or ray://HOST[:PORT] (Ray Client).
+    Raises ValueError with what is wrong (one line)."""
+    text = text.strip()
+    if text == "auto":
+        return text
+    rest = text[len("ray://"):] if text.startswith("ray://") else text
+    host, sep, port = rest.rpartition(":")
+    if not sep and text.startswith("ray://"):
+        host, port = rest, str(RAY_CLIENT_PORT)
+    host = host[1:-1] if host.startswith("[") and host.endswith("]") else host
+    if not host or not port.isdigit() or not 1 <= int(port) <= 65535 or any(c.isspace() or c in "/@" for c in host):
+        raise ValueError(f"'auto', HOST:PORT (the head's port, e.g. head:6379) or ray://HOST[:PORT] "
+                         f"(got {text!r})")
+    return text
+
+
+def probe_address(address: str, timeout_s: float = 5.0) -> None:
+    """Raise ConnectionError (one line) unless something listens at `address` (HOST:PORT or ray://):
+    Ray itself would retry an unreachable address for minutes."""
+    import socket
+
+    if address == "auto":
+        return
+    rest = address[len("ray://"):] if address.startswith("ray://") else address
+    host, sep, port = rest.rpartition(":")
+    if not sep:
+        host, port = rest, str(RAY_CLIENT_PORT)
+    host = host.strip("[]")
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout_s).close()
+    except OSError as e:
+        why = f"no answer within {timeout_s:g} s" if isinstance(e, TimeoutError) else (e.strerror or str(e)).lower()
+        raise ConnectionError(f"no Ray cluster at {address} ({why})") from None
+
+
 def _ray_run(spec: dict):
     """The Ray task: one run attempt on whichever node Ray picked."""
     from fcuemu.tools.campaign.execute import run_one
@@ -135,7 +179,14 @@ def _ray_run(spec: dict):
         signal.signal(signal.SIGINT, signal.default_int_handler)
     except ValueError:  # not the main thread
         pass
-    return run_one(spec)
+    result, steps = run_one(spec)
+    try:
+        import ray
+
+        result.setdefault("timing", {})["node"] = ray.get_runtime_context().get_node_id()
+    except Exception:  # noqa: BLE001 - where it ran is information only
+        pass
+    return result, steps
 
 
 class RayEngine(Engine):
@@ -160,9 +211,18 @@ class RayEngine(Engine):
         runtime_env = {"env_vars": env} if env else {}
         t0 = time.monotonic()
         if address:
+            try:
+                probe_address(address)
+            except ConnectionError as e:
+                raise SystemExit(f"fcuemu campaign: --address: {e}") from None
             # A cluster runs the driver's code: ship the fcuemu package (the nodes need the dependencies).
-            runtime_env["py_modules"] = [_package_for_cluster()]
-            ray.init(address=address, runtime_env=runtime_env, logging_level=logging.WARNING, log_to_driver=False)
+            staged = _package_for_cluster()
+            runtime_env["py_modules"] = [staged]
+            self._connect(address, runtime_env, staged)
+            # ray.init has uploaded it to the cluster: the staged copy is no longer needed
+            import shutil
+
+            shutil.rmtree(os.path.dirname(staged), ignore_errors=True)
         else:
             self.head = LocalRayHead(self.jobs)
             try:
@@ -174,10 +234,37 @@ class RayEngine(Engine):
         cpus = int(ray.cluster_resources().get("CPU", self.jobs))
         self.jobs = int(jobs) if jobs and address else cpus
         self.window = int(window or 2 * self.jobs)
-        self.remote = ray.remote(num_cpus=1, max_retries=self.retries)(_ray_run)
+        # max_retries=0: a lost worker or node is an error the engine retries itself (and records)
+        self.remote = ray.remote(num_cpus=1, max_retries=0)(_ray_run)
         self.address = address
         self._cancelled = False
         self._cancelled_ids: list = []
+
+    def _connect(self, address: str, runtime_env: dict, staged: str) -> None:
+        """ray.init on a cluster, bounded: one line and exit 2 if it fails or does not answer in time."""
+        import logging
+        import shutil
+        import threading
+
+        def give_up():
+            shutil.rmtree(os.path.dirname(staged), ignore_errors=True)
+            sys.stderr.write(f"fcuemu campaign: --address: no Ray cluster answered at {address} within "
+                             f"{CONNECT_TIMEOUT_S:g} s\n")
+            sys.stderr.flush()
+            os._exit(2)
+
+        watchdog = threading.Timer(CONNECT_TIMEOUT_S, give_up)
+        watchdog.daemon = True
+        watchdog.start()
+        try:
+            self.ray.init(address=address, runtime_env=runtime_env, logging_level=logging.WARNING,
+                          log_to_driver=False)
+        except Exception as e:  # noqa: BLE001 - ConnectionError, RuntimeError, ...: Ray's own words, one line
+            shutil.rmtree(os.path.dirname(staged), ignore_errors=True)
+            first = (str(e).strip().splitlines() or [type(e).__name__])[0]
+            raise SystemExit(f"fcuemu campaign: --address {address}: {first}") from None
+        finally:
+            watchdog.cancel()
 
     def run(self, specs, on_result, progress=None) -> None:
         ray = self.ray

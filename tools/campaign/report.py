@@ -104,6 +104,9 @@ def build(campaign, runs, results: dict, *, out: str, campaign_file: str, mil_fl
     worst = _worst(campaign, runs, results, out=out, campaign_file=campaign_file, mil_flag=mil_flag)
     codes = sorted({r.get("code") for r in results.values() if r.get("code")})
     disturbed = sorted(rid for rid, r in results.items() if any((r.get("lockstep") or {}).values()))
+    retried = [{"run_id": rid, "status": r.get("status"), "attempts": r.get("attempts", 1),
+                "previous_errors": r.get("previous_errors", [])}
+               for rid, r in sorted(results.items()) if r.get("attempts", 1) > 1]
     timing = [r.get("timing", {}) for r in results.values()]
     return {
         "campaign": campaign.name, "description": campaign.description, "file": campaign_file,
@@ -112,7 +115,7 @@ def build(campaign, runs, results: dict, *, out: str, campaign_file: str, mil_fl
         "assertions": per_assert, "metrics": metrics,
         "assertion_values": {k: distribution(v) for k, v in assert_values.items()},
         "grid": grid, "worst_by": campaign.worst_by, "worst": worst, "code_versions": codes,
-        "lockstep_disturbed": disturbed,
+        "lockstep_disturbed": disturbed, "retried": retried,
         "run_time_s": distribution([t.get("process_s") for t in timing if t.get("process_s") is not None]),
         "throughput": throughput or {},
         "varies": [{"path": a.path, "kind": a.kind, "what": a.describe()} for a in campaign.axes],
@@ -244,6 +247,8 @@ def markdown(rep: dict) -> str:
         L.append(f"- lockstep re-sent steps in {n} run{'s' if n > 1 else ''} (the fcu did not answer a step within "
                  f"100 ms: a loaded machine; a re-sent step is idempotent, the flight is the same): "
                  + ", ".join(f"`{r}`" for r in rep["lockstep_disturbed"][:10]) + (" ..." if n > 10 else ""))
+    if rep.get("retried"):
+        L.append(f"- retried after an error: {retried_text(rep['retried'])}")
     if len(rep.get("code_versions", [])) > 1:
         L.append(f"- **mixed code versions**: {', '.join(rep['code_versions'])} (results from different code)")
     t = rep.get("throughput") or {}
@@ -291,6 +296,14 @@ def markdown(rep: dict) -> str:
           "run's changes fit `sitl`'s options, flies the base scenario with them (the base scenario's "
           "assertions only).", ""]
     return "\n".join(L)
+
+
+def retried_text(retried: list, limit: int = 10) -> str:
+    """'2 runs: `ID` (2 attempts, pass; before: ray: NodeDiedError ...), ...'."""
+    n = len(retried)
+    items = [f"`{r['run_id']}` ({r['attempts']} attempts, {r['status']}; before: "
+             f"{'; '.join(str(e)[:120] for e in r['previous_errors']) or '?'})" for r in retried[:limit]]
+    return f"{n} run{'s' if n > 1 else ''}: " + ", ".join(items) + (" ..." if n > limit else "")
 
 
 def _pct(x) -> str:
