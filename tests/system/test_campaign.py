@@ -11,6 +11,7 @@ import glob
 import json
 import os
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -286,7 +287,7 @@ def _need_ray():
                                       "the local-Ray engine test needs it")
 
 
-def test_ray_a_killed_worker_is_retried_by_ray_and_leaves_no_orphan(tmp_path):
+def test_ray_a_killed_worker_is_retried_recorded_and_leaves_no_orphan(tmp_path):
     _need_ray()
     out = str(tmp_path / "out")
     c = Campaign(campaign_file(tmp_path, 4), "--engine", "ray", "--jobs", "2", "--out", out, "--retries", "1",
@@ -309,6 +310,9 @@ def test_ray_a_killed_worker_is_retried_by_ray_and_leaves_no_orphan(tmp_path):
     assert rc == 0, stderr[-3000:]
     got = results(out)
     assert len(got) == 4 and all(r["status"] == "pass" for r in got.values())
+    retried = [r for r in got.values() if r["attempts"] == 2]
+    assert len(retried) == 1 and retried[0]["previous_errors"][0].startswith("ray: "), retried
+    assert f"retried after an error: 1 run: `{retried[0]['run_id']}`" in stdout, stdout
     assert not c.children_in_ps() and not c.processes()
     left = c.scratch_left()
     assert not left, [(d, os.listdir(os.path.join(c.tmp, d))) for d in left]
@@ -332,3 +336,27 @@ def test_ray_ctrl_c_stops_every_process_within_2_s(tmp_path):
     assert gone_s < 2.0, f"processes took {gone_s:.2f} s to go"
     assert rc == 130, stderr[-3000:]
     assert not c.scratch_left()
+
+
+def test_a_bad_or_unreachable_ray_address_fails_in_one_line_at_once(tmp_path):
+    with socket.socket() as s:  # a port nothing listens on
+        s.bind(("127.0.0.1", 0))
+        dead = f"127.0.0.1:{s.getsockname()[1]}"
+    f = campaign_file(tmp_path, 2)
+    cases = [
+        (["--engine", "ray", "--address", dead], {}, f"argument --address: no Ray cluster at {dead} (connection refused)"),
+        (["--engine", "ray"], {"RAY_ADDRESS": dead}, f"RAY_ADDRESS: no Ray cluster at {dead} (connection refused)"),
+        (["--engine", "ray", "--address", "10.1.2.3"], {}, "argument --address: 'auto', HOST:PORT"),
+        (["--engine", "ray", "--address", "h:70000"], {}, "argument --address: 'auto', HOST:PORT"),
+        (["--engine", "ray"], {"RAY_ADDRESS": "ray://"}, "RAY_ADDRESS: 'auto', HOST:PORT"),
+        (["--address", dead], {}, "argument --address: a Ray cluster's address, for --engine ray"),
+    ]
+    for args, env, message in cases:
+        out = str(tmp_path / "out")
+        t0 = time.monotonic()
+        r = subprocess.run([sys.executable, "-m", "fcuemu.tools.cli", "campaign", f, "--mil", "--out", out, *args],
+                           cwd=ROOT, env=dict(os.environ, **env), capture_output=True, text=True, timeout=60)
+        lines = r.stderr.strip().splitlines()
+        assert r.returncode == 2 and len(lines) == 1 and message in lines[0], (args, env, r.stderr)
+        assert lines[0].startswith("fcuemu campaign: ") and "Traceback" not in r.stderr
+        assert time.monotonic() - t0 < 30 and not os.path.exists(out), (args, "wrote results or took too long")

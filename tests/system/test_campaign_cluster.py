@@ -24,6 +24,8 @@ import uuid
 import numpy as np
 import pytest
 
+from fcuemu.tools.campaign.execute import SCRATCH_PREFIX, sweep_stale_scratch
+
 from .test_campaign import Campaign, campaign_file, comparable, results
 
 pytest.importorskip("ray", reason="Ray is not installed (pip install 'fcuemu[cluster]'); the cluster tests need it")
@@ -71,11 +73,12 @@ def _wait(condition, timeout_s: float, what: str):
 
 
 class Node:
-    def __init__(self, cluster: "Cluster", name: str, args: list):
+    def __init__(self, cluster: "Cluster", name: str, args: list, env: dict | None = None):
         self.name = name
         self.tag = f"{cluster.tag}-{name}"
         self.log_path = os.path.join(cluster.temp_dir, f"{name}.log")
-        env = dict(os.environ, RAY_USAGE_STATS_ENABLED="0", TMPDIR=cluster.scratch, **{NODE_TAG: self.tag})
+        env = dict(os.environ, RAY_USAGE_STATS_ENABLED="0", TMPDIR=cluster.scratch, **(env or {}),
+                   **{NODE_TAG: self.tag})
         env.pop("RAY_ADDRESS", None)
         with open(self.log_path, "wb") as log:
             self.proc = subprocess.Popen(
@@ -86,6 +89,13 @@ class Node:
 
     def processes(self) -> list:
         return _tagged(self.tag)
+
+    def kill_group(self) -> None:
+        try:
+            os.killpg(self.proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        self.proc.wait()
 
     def kill(self) -> None:
         """SIGKILL the node: its `ray start` process group (raylet, agents), then every process of its own."""
@@ -117,15 +127,18 @@ class Cluster:
         self.port = _free_port()
         self.address = f"{HOST}:{self.port}"
         self.nodes: list = []
+        # The head's GCS declares a node dead after its health checks fail: 5 x 3 s by default, here
+        # 3 x 0.5 s (the same mechanism, sooner: the campaign waits for it before it retries)
         self.head = self._add("head", ["--head", "--port", str(self.port), "--include-dashboard=false",
-                                       "--ray-client-server-port", str(_free_port())])
+                                       "--ray-client-server-port", str(_free_port())],
+                              env={"RAY_health_check_period_ms": "500", "RAY_health_check_failure_threshold": "3"})
         self.worker = self._add("worker", ["--address", self.address])
         self.node_ids = _wait(lambda: self._alive(2), 120, f"two alive Ray nodes at {self.address}:\n"
                               + self.head.log() + self.worker.log())
         self.head_id = self._id_of("head")
 
-    def _add(self, name: str, args: list) -> Node:
-        node = Node(self, name, args)
+    def _add(self, name: str, args: list, env: dict | None = None) -> Node:
+        node = Node(self, name, args, env)
         self.nodes.append(node)
         return node
 
@@ -199,7 +212,7 @@ def test_a_lost_node_loses_no_run_its_runs_are_retried_on_the_other_and_the_summ
                  "--out", out, "--retries", "1", tmp=str(tmp_path / "tmp"))
 
     def flying_on_worker():
-        """A run process (a zygote's child) on the second node, once at least one run has finished."""
+        """(pid, run id) of a run process (a zygote's child) on the second node, once a run has finished."""
         if not results(out):
             return None
         procs = worker.processes()
@@ -208,21 +221,28 @@ def test_a_lost_node_loses_no_run_its_runs_are_retried_on_the_other_and_the_summ
             try:
                 with open(f"/proc/{pid}/stat") as fh:
                     ppid = int(fh.read().rsplit(")", 1)[1].split()[1])
+                log = os.readlink(f"/proc/{pid}/fd/2")  # <scratch>/run.log, the scratch named after the run
             except OSError:
                 continue
-            if ppid in zygotes:
-                return pid
+            name = os.path.basename(os.path.dirname(log))
+            if ppid in zygotes and name.startswith(SCRATCH_PREFIX):
+                return pid, name[len(SCRATCH_PREFIX):].rsplit("-", 1)[0]
         return None
 
-    c.wait_for(flying_on_worker, timeout_s=90, what="a finished run and a run flying on the second node")
+    run_pid, lost_run = c.wait_for(flying_on_worker, timeout_s=90, what="a finished run and one flying on node 2")
+    os.kill(run_pid, signal.SIGSTOP)  # it cannot finish before its node is gone
     before = set(results(out))
-    worker.kill()
+    t_kill = time.monotonic()
+    worker.kill_group()  # the node's `ray start` process group: its raylet, object store, agents
+    os.kill(run_pid, signal.SIGCONT)  # what is left of the node must go by itself
     rc, stdout, stderr = c.wait(120)
+    print(f"campaign done {time.monotonic() - t_kill:.1f} s after the node's loss")
     assert rc == 0, stderr[-3000:] + stdout[-2000:]
     got = results(out)
+    assert lost_run not in before and lost_run in got
     assert len(got) == 10 and all(r["status"] == "pass" for r in got.values())
     retried = {rid: r for rid, r in got.items() if r["attempts"] > 1}
-    assert retried, "no run was retried"
+    assert lost_run in retried, (lost_run, sorted(retried))
     for rid, r in retried.items():
         assert rid not in before
         assert any(e.startswith("ray: ") for e in r["previous_errors"]), r["previous_errors"]
@@ -231,5 +251,8 @@ def test_a_lost_node_loses_no_run_its_runs_are_retried_on_the_other_and_the_summ
     md = open(os.path.join(out, "report.md")).read()
     assert "retried after an error" in md and all(rid in md for rid in retried)
     print("retried:", {rid: r["previous_errors"] for rid, r in retried.items()})
-    _wait(lambda: not worker.processes(), 30, "the lost node's processes to go")
+    _wait(lambda: not worker.processes(), 30, "the lost node's workers, run servers and runs to go by themselves")
+    # the lost run's scratch, if no later run on this machine swept it yet, is anyone's to sweep: its owners are gone
+    sweep_stale_scratch(cluster.scratch)
+    assert not os.listdir(cluster.scratch)
     assert not c.scratch_left()

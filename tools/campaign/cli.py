@@ -64,15 +64,25 @@ def run(args) -> int:
     if args.address and args.engine != "ray":
         print("fcuemu campaign: argument --address: a Ray cluster's address, for --engine ray", file=sys.stderr)
         return 2
+    address_from = "argument --address"
     if args.engine == "ray" and not args.address and os.environ.get("RAY_ADDRESS"):
+        address_from = "RAY_ADDRESS"
         try:
             args.address = _ray_address(os.environ["RAY_ADDRESS"])
         except at.ArgumentTypeError as e:
-            print(f"fcuemu campaign: RAY_ADDRESS: {e}", file=sys.stderr)
+            print(f"fcuemu campaign: {address_from}: {e}", file=sys.stderr)
             return 2
     if args.mil:
         campaign = campaign.with_mode("mil")
     runs = campaign.expand()
+    if args.engine == "ray" and args.address and not args.list:
+        from .engines import probe_address
+
+        try:  # before anything is written: an unreachable cluster is a bad option
+            probe_address(args.address)
+        except ConnectionError as e:
+            print(f"fcuemu campaign: {address_from}: {e}", file=sys.stderr)
+            return 2
     if args.list:
         for rs in runs:
             print(rs.run_id, report_mod.describe_varied(rs.varied))
