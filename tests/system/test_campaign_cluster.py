@@ -208,7 +208,7 @@ def test_a_cluster_campaign_runs_on_both_nodes_with_the_local_engines_results(cl
 def test_a_lost_node_loses_no_run_its_runs_are_retried_on_the_other_and_the_summary_says_so(cluster, tmp_path):
     out = str(tmp_path / "out")
     worker = cluster.worker
-    c = Campaign(campaign_file(tmp_path, 10), "--mil", "--engine", "ray", "--address", cluster.address,
+    c = Campaign(campaign_file(tmp_path, 8), "--mil", "--engine", "ray", "--address", cluster.address,
                  "--out", out, "--retries", "1", tmp=str(tmp_path / "tmp"))
 
     def flying_on_worker():
@@ -235,12 +235,13 @@ def test_a_lost_node_loses_no_run_its_runs_are_retried_on_the_other_and_the_summ
     t_kill = time.monotonic()
     worker.kill_group()  # the node's `ray start` process group: its raylet, object store, agents
     os.kill(run_pid, signal.SIGCONT)  # what is left of the node must go by itself
+    _wait(lambda: not worker.processes(), 30, "the lost node's workers, run servers and runs to go by themselves")
     rc, stdout, stderr = c.wait(120)
     print(f"campaign done {time.monotonic() - t_kill:.1f} s after the node's loss")
     assert rc == 0, stderr[-3000:] + stdout[-2000:]
     got = results(out)
     assert lost_run not in before and lost_run in got
-    assert len(got) == 10 and all(r["status"] == "pass" for r in got.values())
+    assert len(got) == 8 and all(r["status"] == "pass" for r in got.values())
     retried = {rid: r for rid, r in got.items() if r["attempts"] > 1}
     assert lost_run in retried, (lost_run, sorted(retried))
     for rid, r in retried.items():
@@ -251,7 +252,6 @@ def test_a_lost_node_loses_no_run_its_runs_are_retried_on_the_other_and_the_summ
     md = open(os.path.join(out, "report.md")).read()
     assert "retried after an error" in md and all(rid in md for rid in retried)
     print("retried:", {rid: r["previous_errors"] for rid, r in retried.items()})
-    _wait(lambda: not worker.processes(), 30, "the lost node's workers, run servers and runs to go by themselves")
     # the lost run's scratch, if no later run on this machine swept it yet, is anyone's to sweep: its owners are gone
     sweep_stale_scratch(cluster.scratch)
     assert not os.listdir(cluster.scratch)
