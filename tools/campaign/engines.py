@@ -241,30 +241,57 @@ class RayEngine(Engine):
         self._cancelled_ids: list = []
 
     def _connect(self, address: str, runtime_env: dict, staged: str) -> None:
-        """ray.init on a cluster, bounded: one line and exit 2 if it fails or does not answer in time."""
+        """ray.init on a cluster, bounded: one line and exit 2 if it fails or does not answer in time.
+
+        Ray's own stderr during the attempt (its C++ core's connection retries) is held back: shown
+        as it was when the connection is made, replaced by the one line when it is not."""
         import logging
         import shutil
+        import tempfile
         import threading
 
-        def give_up():
-            shutil.rmtree(os.path.dirname(staged), ignore_errors=True)
-            sys.stderr.write(f"fcuemu campaign: --address: no Ray cluster answered at {address} within "
-                             f"{CONNECT_TIMEOUT_S:g} s\n")
+        held = tempfile.TemporaryFile()
+        sys.stderr.flush()
+        saved = os.dup(2)
+        os.dup2(held.fileno(), 2)
+        restored = threading.Lock()
+
+        def restore() -> bool:
+            if not restored.acquire(blocking=False):
+                return False
             sys.stderr.flush()
-            os._exit(2)
+            os.dup2(saved, 2)
+            os.close(saved)
+            return True
+
+        def fail(why: str):
+            shutil.rmtree(os.path.dirname(staged), ignore_errors=True)
+            return f"fcuemu campaign: --address {address}: {why}"
+
+        def give_up():
+            if restore():
+                sys.stderr.write(fail(f"no Ray cluster answered within {CONNECT_TIMEOUT_S:g} s") + "\n")
+                sys.stderr.flush()
+                os._exit(2)
 
         watchdog = threading.Timer(CONNECT_TIMEOUT_S, give_up)
         watchdog.daemon = True
         watchdog.start()
+        connected = False
         try:
             self.ray.init(address=address, runtime_env=runtime_env, logging_level=logging.WARNING,
                           log_to_driver=False)
+            connected = True
         except Exception as e:  # noqa: BLE001 - ConnectionError, RuntimeError, ...: Ray's own words, one line
-            shutil.rmtree(os.path.dirname(staged), ignore_errors=True)
             first = (str(e).strip().splitlines() or [type(e).__name__])[0]
-            raise SystemExit(f"fcuemu campaign: --address {address}: {first}") from None
-        finally:
+            raise SystemExit(fail(first)) from None
+        finally:  # also on Ctrl-C: stderr back before anything is said
             watchdog.cancel()
+            if restore() and connected:
+                held.seek(0)
+                sys.stderr.write(held.read().decode(errors="replace"))
+                sys.stderr.flush()
+            held.close()
 
     def run(self, specs, on_result, progress=None) -> None:
         ray = self.ray
