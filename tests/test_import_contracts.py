@@ -158,3 +158,14 @@ def test_no_import_circles():
 
 def test_circle_finder_finds_a_planted_circle():
     assert circles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+
+
+def test_the_firmware_process_starts_without_numpy_or_pyserial():
+    """Start-up is the first heartbeat (goal 0.3 s): numpy alone costs ~0.1 s to import, so the fcu
+    loads it only for what needs it (a magnetometer fit), and pyserial only for a serial link."""
+    import subprocess
+    import sys
+
+    code = "import sys, fcuemu.fcu.process; print(sorted(m for m in ('numpy', 'serial', 'scipy') if m in sys.modules))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True).stdout
+    assert out.strip() == "[]"

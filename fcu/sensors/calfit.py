@@ -12,8 +12,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 G = 9.80665
 SIDES = ("back", "front", "left", "right", "up", "down")  # PX4's detect_orientation order
 # (axis, sign) of the reading that names each side
@@ -48,6 +46,8 @@ def mag_ellipsoid(samples) -> tuple[tuple, tuple, float]:
     radius) and the RMS residual of |scale (sample - offset)| about that radius.
 
     Solves A x^2 + B y^2 + C z^2 + D x + E y + F z = 1 by least squares."""
+    import numpy as np  # here, not at import: the firmware starts without numpy (first heartbeat)
+
     s = np.asarray(samples, dtype=float)
     if s.ndim != 2 or s.shape[1] != 3 or len(s) < 20:
         raise ValueError("need at least 20 three-axis samples")
