@@ -70,6 +70,8 @@ def mag_ellipsoid(samples) -> tuple[tuple, tuple, float]:
 def level_offsets(roll_rad: float, pitch_rad: float, current_deg: tuple) -> tuple[float, float]:
     """SENS_BOARD_X/Y_OFF (deg) that make the measured attitude level: the measured roll and pitch
     composed with the rotation already applied (PX4 level_calibration), yaw ignored."""
+    import numpy as np
+
     from .correction import board_rotation
 
     cur = np.array(board_rotation(current_deg[0], current_deg[1], 0.0))

@@ -50,6 +50,17 @@ class Campaign:
     def wait(self, timeout_s: float = 280.0):
         try:
             out, err = self.proc.communicate(timeout=timeout_s)
+        except subprocess.TimeoutExpired as e:  # say what the campaign was doing: state, signal masks
+            try:
+                with open(f"/proc/{self.proc.pid}/status") as f:
+                    status = [x.strip() for x in f if x.split(":")[0] in ("State", "SigPnd", "ShdPnd", "SigBlk",
+                                                                           "SigIgn", "SigCgt")]
+                with open(f"/proc/{self.proc.pid}/wchan") as f:
+                    status.append("wchan: " + f.read())
+            except OSError as oe:
+                status = [str(oe)]
+            raise AssertionError(f"campaign still running after {timeout_s} s: {status}; "
+                                 f"stderr {(e.stderr or b'')[-1500:]!r}") from None
         finally:
             self.kill_leftovers()
         self.wall_s = time.monotonic() - self.t0
