@@ -35,6 +35,10 @@ def campaign_file(tmp_path, runs: int, name: str = "c.toml") -> str:
     return str(p)
 
 
+_DEFAULT_SIGNALS_EXEC = ("import os, signal, sys; signal.signal(signal.SIGINT, signal.SIG_DFL); "
+                         "signal.signal(signal.SIGQUIT, signal.SIG_DFL); os.execv(sys.executable, [sys.executable] + sys.argv[1:])")
+
+
 class Campaign:
     def __init__(self, *args: str, tmp: str):
         """`fcuemu campaign ARGS` with TMPDIR=`tmp`: the runs' scratch directories land there."""
@@ -43,9 +47,11 @@ class Campaign:
         os.makedirs(tmp, exist_ok=True)
         env = dict(os.environ, FCUEMU_CAMPAIGN_TAG=self.tag, PYTHONUNBUFFERED="1", TMPDIR=tmp)
         self.t0 = time.monotonic()
-        self.proc = subprocess.Popen([sys.executable, "-m", "fcuemu.tools.cli", "campaign", *args], cwd=ROOT, env=env,
-                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                                     start_new_session=True)  # its own group: a Ctrl-C goes to all of it
+        # Ctrl-C and quit at their defaults, as in a terminal's foreground job: a suite started from
+        # a background shell inherits them ignored, and Python keeps an ignored SIGINT ignored.
+        argv = [sys.executable, "-c", _DEFAULT_SIGNALS_EXEC, "-m", "fcuemu.tools.cli", "campaign", *args]
+        self.proc = subprocess.Popen(argv, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                     text=True, start_new_session=True)  # its own group: a Ctrl-C goes to all of it
 
     def wait(self, timeout_s: float = 280.0):
         try:
