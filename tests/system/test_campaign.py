@@ -39,6 +39,27 @@ _DEFAULT_SIGNALS_EXEC = ("import os, signal, sys; signal.signal(signal.SIGINT, s
                          "signal.signal(signal.SIGQUIT, signal.SIG_DFL); os.execv(sys.executable, [sys.executable] + sys.argv[1:])")
 
 
+def tagged_processes(var: str, value: str) -> list:
+    """(pid, ppid, command line) of every live process whose environment carries var=value."""
+    needle = f"{var}={value}".encode()
+    found = []
+    for name in os.listdir("/proc"):
+        if not name.isdigit():
+            continue
+        try:
+            with open(f"/proc/{name}/environ", "rb") as f:
+                env = f.read().split(b"\0")
+            with open(f"/proc/{name}/stat") as f:
+                stat = f.read().rsplit(")", 1)[1].split()
+            with open(f"/proc/{name}/cmdline", "rb") as f:
+                cmd = f.read().replace(b"\0", b" ").decode(errors="replace").strip()
+        except OSError:
+            continue
+        if needle in env and stat[0] != "Z":
+            found.append((int(name), int(stat[1]), cmd))
+    return found
+
+
 class Campaign:
     def __init__(self, *args: str, tmp: str):
         """`fcuemu campaign ARGS` with TMPDIR=`tmp`: the runs' scratch directories land there."""
@@ -74,23 +95,7 @@ class Campaign:
 
     def processes(self) -> list:
         """(pid, ppid, command line) of every live process carrying this campaign's tag."""
-        needle = f"FCUEMU_CAMPAIGN_TAG={self.tag}".encode()
-        found = []
-        for name in os.listdir("/proc"):
-            if not name.isdigit():
-                continue
-            try:
-                with open(f"/proc/{name}/environ", "rb") as f:
-                    env = f.read().split(b"\0")
-                with open(f"/proc/{name}/stat") as f:
-                    stat = f.read().rsplit(")", 1)[1].split()
-                with open(f"/proc/{name}/cmdline", "rb") as f:
-                    cmd = f.read().replace(b"\0", b" ").decode(errors="replace").strip()
-            except OSError:
-                continue
-            if needle in env and stat[0] != "Z":
-                found.append((int(name), int(stat[1]), cmd))
-        return found
+        return tagged_processes("FCUEMU_CAMPAIGN_TAG", self.tag)
 
     def children_in_ps(self) -> list:
         """`ps`'s tools.child processes (sim, fcu) that belong to this campaign."""

@@ -26,7 +26,7 @@ import pytest
 
 from fcuemu.tools.campaign.execute import SCRATCH_PREFIX, sweep_stale_scratch
 
-from .test_campaign import Campaign, campaign_file, comparable, results
+from .test_campaign import Campaign, campaign_file, comparable, results, tagged_processes
 
 pytest.importorskip("ray", reason="Ray is not installed (pip install 'fcuemu[cluster]'); the cluster tests need it")
 
@@ -43,23 +43,7 @@ def _free_port() -> int:
 
 def _tagged(tag: str) -> list:
     """(pid, command line) of every live process whose environment carries NODE_TAG=tag."""
-    needle = f"{NODE_TAG}={tag}".encode()
-    found = []
-    for name in os.listdir("/proc"):
-        if not name.isdigit():
-            continue
-        try:
-            with open(f"/proc/{name}/environ", "rb") as f:
-                env = f.read().split(b"\0")
-            with open(f"/proc/{name}/stat") as f:
-                state = f.read().rsplit(")", 1)[1].split()[0]
-            with open(f"/proc/{name}/cmdline", "rb") as f:
-                cmd = f.read().replace(b"\0", b" ").decode(errors="replace").strip()
-        except OSError:
-            continue
-        if needle in env and state != "Z":
-            found.append((int(name), cmd))
-    return found
+    return [(pid, cmd) for pid, _, cmd in tagged_processes(NODE_TAG, tag)]
 
 
 def _wait(condition, timeout_s: float, what: str):
