@@ -67,6 +67,7 @@ class _Stop(Exception):
 
 
 def _raise_stop(*_):
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)  # once: a second SIGTERM must not cut the summary short
     raise _Stop()
 
 
@@ -328,20 +329,20 @@ class FcuProcess:
         return EXIT_PEER_LOST
 
     def run(self) -> int:
-        signal.signal(signal.SIGTERM, _raise_stop)
         poller = select.poll()
         by_fd = {}
         for ep in [self.hil] + self.links:
             poller.register(ep.fileno(), select.POLLIN)
             by_fd[ep.fileno()] = ep
-        self._hil_heartbeat()
-        self.vehicle.send_heartbeats()  # clients see the vehicle at once, before the sim connects
-        emit({"event": "ready", "process": "fcu", "sysid": self.sysid, "pid": os.getpid(),
-              "hil": self.hil.transport.description, "hil_port": self.hil.port,
-              "links": {ep.name: {"url": ep.transport.description, "port": ep.port} for ep in self.links}})
         wall0 = time.monotonic()
         rc = 0
-        try:
+        signal.signal(signal.SIGTERM, _raise_stop)
+        try:  # from the ready line on, a stop ends with the summary
+            self._hil_heartbeat()
+            self.vehicle.send_heartbeats()  # clients see the vehicle at once, before the sim connects
+            emit({"event": "ready", "process": "fcu", "sysid": self.sysid, "pid": os.getpid(),
+                  "hil": self.hil.transport.description, "hil_port": self.hil.port,
+                  "links": {ep.name: {"url": ep.transport.description, "port": ep.port} for ep in self.links}})
             if self.args.realtime:
                 rc = self._loop_realtime(poller, by_fd)
             else:

@@ -99,6 +99,7 @@ def open_link(args):
 
 
 def _interrupt(*_):
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)  # once: a second SIGTERM must not cut the summary short
     raise KeyboardInterrupt()
 
 
@@ -166,11 +167,11 @@ def run(args) -> int:
                    peer_timeout_s=args.peer_timeout, connect_timeout_s=args.connect_timeout,
                    truth_rate_hz=args.truth_rate, duration_s=args.duration, start_paused=args.start_paused,
                    log=log, pair_token=args.pair_token, snapshot_dir=snapshot_dir)
-    emit({"event": "ready", "process": "sim", "instance": instance, "hil": transport.description,
-          "device": transport.device if transport.kind == "pty" else None,  # the serial port offered to the fcu
-          "port": transport.port, "sysid": sysid, "airframe": airframe.name, "pid": os.getpid()})
     wall0 = time.monotonic()
-    try:
+    try:  # from the ready line on, a stop ends with the summary
+        emit({"event": "ready", "process": "sim", "instance": instance, "hil": transport.description,
+              "device": transport.device if transport.kind == "pty" else None,  # the serial port offered to the fcu
+              "port": transport.port, "sysid": sysid, "airframe": airframe.name, "pid": os.getpid()})
         rc = link.run()
     except KeyboardInterrupt:
         rc = 0
