@@ -53,14 +53,16 @@ def test_gcs_link_loss_returns_in_vehicle_time(vehicle_factory):
     _set(link, "RTL_RETURN_ALT", 6.0, REAL32)
     _takeoff(link)
     link.pump(0.5)
-    link.stop("heartbeat")
-    t_lost = link.last_boot_ms
-    _wait_mode(link, _mode(AUTO, RTL), 10.0)
+    # Dated in vehicle time at both ends: the last heartbeat sent, and the failsafe's STATUSTEXT (sent at
+    # the transition; the 1 Hz HEARTBEAT would add up to a second of its own). A test process starved by
+    # a loaded machine reads vehicle time late, which only lengthens dt: the upper bound has room for it.
+    t_lost = link.stop("heartbeat")
+    link.expect("STATUSTEXT", 10.0, lambda s: "Connection to ground station lost" in s.text, "link-loss STATUSTEXT")
     dt = (link.last_boot_ms - t_lost) / 1000.0
-    # The last heartbeat left up to one heartbeat period (1 vehicle s) before we stopped the clock.
-    assert 3.9 <= dt <= 6.5, f"RTL {dt:.2f} vehicle s after we stopped heartbeats (COM_DL_LOSS_T 5 s)"
-    link.text("Connection to ground station lost")
+    print(f"data link loss: failsafe {dt:.3f} vehicle s after the last heartbeat")
+    assert 4.9 <= dt <= 6.5, f"failsafe {dt:.2f} vehicle s after the last heartbeat (COM_DL_LOSS_T 5 s)"
     link.text("data link lost")
+    _wait_mode(link, _mode(AUTO, RTL), 10.0)
     link.expect("EXTENDED_SYS_STATE", 30.0, lambda s: s.landed_state == m.MAV_LANDED_STATE_LANDING, "landing")
     link.expect("HEARTBEAT", 60.0, lambda h: h.get_srcComponent() == 1 and not h.base_mode & 128,
                 "disarmed after the return")
