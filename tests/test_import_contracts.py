@@ -169,3 +169,18 @@ def test_the_firmware_process_starts_without_numpy_or_pyserial():
     code = "import sys, fcuemu.fcu.process; print(sorted(m for m in ('numpy', 'serial', 'scipy') if m in sys.modules))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True).stdout
     assert out.strip() == "[]"
+
+
+def test_sitl_checks_its_arguments_without_the_firmware_or_the_plant():
+    """`fcuemu sitl` prestarts the fcu while it checks its arguments (tools/launcher.py `prestart`); the
+    checks and the airframe defaults load the parameter table and the airframe file only, not the
+    firmware's topics, the plant, numpy or the MAVLink dialect (a signing key would load the last)."""
+    import subprocess
+    import sys
+
+    code = ("import sys, tempfile; from fcuemu.tools import sitl, vehicle_spec; from fcuemu.tools.preflight import "
+            "check_spec; spec = vehicle_spec.VehicleSpec(); check_spec(spec); "
+            "vehicle_spec.fcu_defaults_file(spec, tempfile.mkdtemp()); print(sorted(m for m in ('fcuemu.fcu.topics', "
+            "'fcuemu.sim.plant', 'numpy', 'pymavlink.dialects.v20.common') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True).stdout
+    assert out.strip() == "[]"

@@ -16,10 +16,13 @@ simulates). A user's `--params` file still wins over all of it::
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
-from fcuemu.fcu.control.mixer import ROTOR_PARAMS  # the firmware's per-rotor parameters, PX4 motor order
+from fcuemu.fcu.params.defs.ca import ROTOR_PARAMS  # the firmware's per-rotor parameters, PX4 motor order
 from fcuemu.sim.airframe import Airframe, list_airframes, load_airframe
-from fcuemu.sim.plant import PlantConfig
+
+if TYPE_CHECKING:  # the launcher never loads the plant itself
+    from fcuemu.sim.plant import PlantConfig
 
 G = 9.80665
 
@@ -117,7 +120,11 @@ def fcu_defaults(airframe: str | Airframe, plant_config: PlantConfig | None = No
     b = af.battery
     out.update({"BAT_N_CELLS": b.cells, "BAT_CAPACITY": b.capacity_mah, "BAT_V_CHARGED": b.cell_v_full,
                 "BAT_V_EMPTY": b.cell_v_empty, "BAT_R_INTERNAL": b.r_internal_ohm})
-    bn, be, _ = (plant_config or PlantConfig()).mag_field_ned_gauss
+    if plant_config is None:  # the plant's default field (sim/plant.py PlantConfig), without loading the plant
+        from fcuemu.sim.environment import ZURICH_MAG_NED_GAUSS as field
+    else:
+        field = plant_config.mag_field_ned_gauss
+    bn, be, _ = field
     out["ATT_MAG_DECL"] = math.degrees(math.atan2(be, bn))
     return out
 

@@ -2,7 +2,10 @@
 
 The launcher passes FCUEMU_PARENT_PID; we arm PR_SET_PDEATHSIG (Linux) before the
 program starts, and exit at once if the launcher is already gone. PROGRAM is
-`sim`, `fcu`, `vserial` or `view`. However the launcher goes (Ctrl-C, SIGTERM, kill -9), the
+`sim`, `fcu`, `vserial` or `view`. With the single argument `-` (`PROGRAM -`, tools/launcher.py
+`prestart`) it imports the program, then reads its arguments from stdin (one JSON list) and runs
+it; end-of-file there instead (its launcher gave up or exited) ends it quietly, having done
+nothing. However the launcher goes (Ctrl-C, SIGTERM, kill -9), the
 program ends without a traceback: a stop in the middle of anything is a clean exit, and a closed
 stdout (the launcher's pipe) is dropped.
 """
@@ -38,6 +41,7 @@ def main() -> int:
         print("usage: python -m fcuemu.tools.child sim|fcu|vserial|view ARGS...", file=sys.stderr)
         return 2
     program, argv = sys.argv[1], sys.argv[2:]
+    warm = argv == ["-"]
     if program == "sim":
         from fcuemu.sim.__main__ import main as entry
     elif program == "fcu":
@@ -49,6 +53,10 @@ def main() -> int:
     else:
         print(f"tools.child: unknown program {program!r}", file=sys.stderr)
         return 2
+    if warm:
+        argv = _arguments_from_stdin()
+        if argv is None:
+            return 0
     try:
         return int(entry(argv) or 0)
     except KeyboardInterrupt:  # stopped (SIGTERM raised as an interrupt) in the middle of something
@@ -56,6 +64,26 @@ def main() -> int:
     except BrokenPipeError:  # the launcher, reading our stdout, went first
         quiet_stdout()
         return 0
+
+
+def _arguments_from_stdin() -> list[str] | None:
+    """The JSON list of arguments on stdin's first line (None at end-of-file); stdin is then /dev/null."""
+    import json
+
+    line = sys.stdin.readline()
+    fd = os.open(os.devnull, os.O_RDONLY)
+    os.dup2(fd, 0)
+    os.close(fd)
+    if not line:
+        return None
+    try:
+        argv = json.loads(line)
+    except ValueError:
+        argv = None
+    if not isinstance(argv, list) or not all(isinstance(a, str) for a in argv):
+        print(f"tools.child: {sys.argv[1]} -: stdin must carry a JSON list of arguments", file=sys.stderr)
+        raise SystemExit(2)
+    return argv
 
 
 if __name__ == "__main__":

@@ -36,6 +36,9 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "soak": ("fcuemu.tools.soak.cli", "fault and fuzz figures against a running vehicle (RELIABILITY.md)"),
     "view": ("fcuemu.tools.view.cli", "a flight in 3D with time-synced plots, from a log or live over MAVLink"),
 }
+# Subcommands that start these programs: their interpreters start (and import) while the command
+# still parses and checks its arguments (tools/launcher.py `prestart`); the first heartbeat comes sooner.
+PRESTART: dict[str, tuple[str, ...]] = {"sitl": ("fcu",)}
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
 EXIT_BROKEN_PIPE = 141
@@ -88,6 +91,10 @@ def _main(argv: list[str]) -> int:
     available = _available()
     if selected not in available:
         selected = None
+    if selected in PRESTART and not {"-h", "--help"} & set(argv):
+        from .launcher import prestart
+
+        prestart(*PRESTART[selected])
     parser = build_parser(selected)
     try:
         args = parser.parse_args(argv)

@@ -9,11 +9,18 @@ Used by `fcuemu sitl`, `pil`, `campaign`, `bench` and the tests. Guarantees:
   instance) and reported back on the child's stdout as `@fcuemu {json}` lines; we never
   probe a port and close it;
 - a child that exits unexpectedly is noticed at once, named in `failure`, and the
-  others are stopped.
+  others are stopped;
+- `prestart(program, ...)` lets an interactive command (`fcuemu sitl`) start the interpreters
+  and imports of its children while it is still parsing and checking its own arguments: a
+  prestarted child imports its program, then waits on stdin for its arguments and does
+  nothing a peer could see (no socket, no file, no output) until it has them. The next
+  `spawn` of that program adopts it. One never adopted (the command failed its checks)
+  reads end-of-file when the launcher exits and ends quietly.
 """
 
 from __future__ import annotations
 
+import atexit
 import json
 import os
 import queue
@@ -25,6 +32,8 @@ import time
 from dataclasses import dataclass, field
 
 EVENT_PREFIX = "@fcuemu "
+CHILD_MODULE = "fcuemu.tools.child"  # `python -m CHILD_MODULE PROGRAM ARGS...` (tools/child.py)
+_prestarted: dict[str, subprocess.Popen] = {}
 
 
 class LaunchError(RuntimeError):
@@ -71,14 +80,34 @@ class ProcessGroup:
         return False
 
     def spawn(self, name: str, argv: list[str], stdout_lines: bool = False) -> Child:
-        proc = subprocess.Popen(
-            argv, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=self._stderr,
-            env=child_env(), start_new_session=True, text=True, bufsize=1)
+        proc = self._adopt(argv) if self._stderr is None else None
+        if proc is None:
+            proc = subprocess.Popen(
+                argv, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=self._stderr,
+                env=child_env(), start_new_session=True, text=True, bufsize=1)
         child = Child(name, proc)
         self.children[name] = child
         threading.Thread(target=self._reader, args=(child, stdout_lines), daemon=True,
                          name=f"fcuemu-{name}-reader").start()
         return child
+
+    @staticmethod
+    def _adopt(argv: list[str]) -> subprocess.Popen | None:
+        """The prestarted child for `argv`'s program, handed the rest of `argv`; None if there is none."""
+        if argv[:3] != [sys.executable, "-m", CHILD_MODULE] or len(argv) < 4:
+            return None
+        proc = _prestarted.pop(argv[3], None)
+        if proc is None:
+            return None
+        try:
+            if proc.poll() is None:
+                proc.stdin.write(json.dumps(argv[4:]) + "\n")
+                proc.stdin.close()
+                return proc
+        except OSError:  # gone between the two (killed from outside)
+            pass
+        proc.wait()
+        return None  # start one afresh
 
     def _reader(self, child: Child, keep_lines: bool) -> None:
         for line in child.proc.stdout:
@@ -154,6 +183,29 @@ class ProcessGroup:
     def on_stop(self, fn) -> None:
         """Run `fn` once the children are gone (e.g. remove their scratch directory)."""
         self._cleanups.append(fn)
+
+
+def prestart(*programs: str) -> None:
+    """Start `python -m fcuemu.tools.child PROGRAM -` for each program (see the module's doc)."""
+    atexit.unregister(_discard_prestarted)  # once, however often we are called
+    atexit.register(_discard_prestarted)
+    for program in programs:
+        if program not in _prestarted:
+            _prestarted[program] = subprocess.Popen(
+                [sys.executable, "-m", CHILD_MODULE, program, "-"], stdin=subprocess.PIPE,
+                stdout=subprocess.PIPE, env=child_env(), start_new_session=True, text=True, bufsize=1)
+
+
+def _discard_prestarted() -> None:
+    """Children never adopted: end-of-file on their stdin ends them; SIGKILL any that lingers."""
+    while _prestarted:
+        proc = _prestarted.popitem()[1]
+        try:
+            proc.stdin.close()
+            proc.wait(timeout=2.0)
+        except (OSError, subprocess.TimeoutExpired):
+            _signal_group(proc, signal.SIGKILL)
+            proc.wait()
 
 
 def _signal_group(proc: subprocess.Popen, sig: int) -> None:

@@ -82,7 +82,6 @@ def check_params(spec) -> None:
 
 def check_links(spec) -> None:
     from fcuemu.fcu.mavlink.linkspec import parse_link_spec, split_url
-    from fcuemu.fcu.mavlink.signing import VehicleSigning, key_from_text
     from fcuemu.iolib.transport import TransportError, parse_url
 
     for option, text in (("--gcs-link", spec.gcs_link_spec), ("--api-link", spec.api_link_spec)):
@@ -99,9 +98,13 @@ def check_links(spec) -> None:
             raise InputError(f"--mavlink {url!r}: {e}") from None
         if kind == "other":
             raise InputError(f"--mavlink {url!r}: not udpin:, udpout:, tcpin:, tcp: or serial:DEVICE:BAUD")
+    path = spec.signing_file or (os.path.splitext(spec.params_file)[0] + ".signing.json" if spec.params_file else None)
+    if spec.signing_key is None and not (path and os.path.exists(path)):
+        return
+    from fcuemu.fcu.mavlink.signing import VehicleSigning, key_from_text  # (the MAVLink dialect: only when asked)
+
     if spec.signing_key is not None:
         key_from_text(spec.signing_key)  # SigningError for an empty key
-    path = spec.signing_file or (os.path.splitext(spec.params_file)[0] + ".signing.json" if spec.params_file else None)
     if path and os.path.exists(path):
         VehicleSigning(path)  # SigningError names the file
 

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from fcuemu.iolib.args import format_param_value
 from fcuemu.iolib.wire import HIL_BASE_PORT
 
-from .launcher import LaunchError, ProcessGroup
+from .launcher import CHILD_MODULE, LaunchError, ProcessGroup
 
 DEFAULT_HOME = (47.397742, 8.545594, 488.0)
 
@@ -79,7 +79,7 @@ def fcu_defaults_file(spec: VehicleSpec, directory: str) -> str:
 
 
 def _py(program: str) -> list[str]:
-    return [sys.executable, "-m", "fcuemu.tools.child", program]
+    return [sys.executable, "-m", CHILD_MODULE, program]
 
 
 def sim_argv(spec: VehicleSpec, hil: str | None) -> list[str]:

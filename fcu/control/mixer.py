@@ -46,6 +46,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ..params.defs.ca import ROTOR_PARAMS
 from ..topics import AllocatorStatus
 
 MINIMUM_YAW_MARGIN = 0.15
@@ -80,15 +81,6 @@ class MixerConfig:
         rotors = tuple(Rotor(*(params[name] for name in names)) for names in ROTOR_PARAMS[:n])
         return cls(rotors, params["CA_MOT_IDLE"], params["THR_MDL_FAC"])
 
-
-# PX4's per-rotor geometry parameters (position, thrust and moment coefficients), rotor by rotor
-# (CA_ROTOR_COUNT <= 4).
-ROTOR_PARAMS = (
-    ("CA_ROTOR0_PX", "CA_ROTOR0_PY", "CA_ROTOR0_PZ", "CA_ROTOR0_CT", "CA_ROTOR0_KM"),
-    ("CA_ROTOR1_PX", "CA_ROTOR1_PY", "CA_ROTOR1_PZ", "CA_ROTOR1_CT", "CA_ROTOR1_KM"),
-    ("CA_ROTOR2_PX", "CA_ROTOR2_PY", "CA_ROTOR2_PZ", "CA_ROTOR2_CT", "CA_ROTOR2_KM"),
-    ("CA_ROTOR3_PX", "CA_ROTOR3_PY", "CA_ROTOR3_PZ", "CA_ROTOR3_CT", "CA_ROTOR3_KM"),
-)
 
 
 # -- small dense linear algebra (build time only) ----------------------------------------------

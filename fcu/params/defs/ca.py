@@ -39,6 +39,9 @@ define("CA_ROTOR3_PY", REAL32, 0.0, -100.0, 100.0, "m", "Position of rotor 3, Y 
 define("CA_ROTOR3_PZ", REAL32, 0.0, -100.0, 100.0, "m", "Position of rotor 3, Z (down)", G)
 define("CA_ROTOR3_CT", REAL32, _CT, 0.0, 100.0, "N", "Thrust of rotor 3 at full command", G)
 define("CA_ROTOR3_KM", REAL32, -_KM, -1.0, 1.0, "m", "Moment ratio of rotor 3 (yaw moment / thrust), + for CCW", G)
+# The per-rotor parameters above, rotor by rotor: (PX, PY, PZ, CT, KM).
+ROTOR_PARAMS = tuple(tuple(f"CA_ROTOR{n}_{key}" for key in ("PX", "PY", "PZ", "CT", "KM")) for n in range(4))
+
 define("CA_MOT_IDLE", REAL32, 0.1, 0.0, 0.3, "",
        "Motor command while armed and idle (u, 0..1; the allocator's lower bound, like PWM_MIN)", G)
 define("THR_MDL_FAC", REAL32, 1.0, 0.0, 1.0, "",
