@@ -18,6 +18,13 @@ import sys
 
 from fcuemu.iolib.argtypes import quiet_stdout
 
+# What a prestarted program imports while it waits for its arguments: the modules its entry
+# loads only once the arguments are parsed (the bulk of its start-up).
+PRELOAD: dict[str, tuple[str, ...]] = {
+    "fcu": ("fcuemu.fcu.process",),
+    "sim": ("fcuemu.sim.link", "fcuemu.sim.plant", "fcuemu.iolib.steplog", "fcuemu.iolib.snapshot"),
+}
+
 
 def die_with_parent() -> None:
     expected = os.environ.get("FCUEMU_PARENT_PID")
@@ -54,6 +61,10 @@ def main() -> int:
         print(f"tools.child: unknown program {program!r}", file=sys.stderr)
         return 2
     if warm:
+        import importlib
+
+        for module in PRELOAD.get(program, ()):
+            importlib.import_module(module)
         argv = _arguments_from_stdin()
         if argv is None:
             return 0

@@ -202,7 +202,7 @@ def _discard_prestarted() -> None:
         proc = _prestarted.popitem()[1]
         try:
             proc.stdin.close()
-            proc.wait(timeout=2.0)
+            proc.wait(timeout=10.0)  # (it finishes its imports first: ~0.2 s)
         except (OSError, subprocess.TimeoutExpired):
             _signal_group(proc, signal.SIGKILL)
             proc.wait()

@@ -8,9 +8,11 @@ import sys
 import time
 import uuid
 
+import pytest
 from pymavlink import mavutil
 
 from fcuemu.tools import launcher
+from fcuemu.tools.child import PRELOAD
 from fcuemu.tools.launcher import ProcessGroup
 from fcuemu.tools.vehicle_spec import VehicleSpec, start_vehicle
 
@@ -41,10 +43,11 @@ def test_the_next_spawn_adopts_the_prestarted_fcu_and_it_runs_with_the_arguments
         launcher._discard_prestarted()
 
 
-def test_a_prestarted_child_never_adopted_ends_quietly_at_end_of_file():
-    launcher.prestart("fcu")
-    proc = launcher._prestarted["fcu"]
-    launcher._discard_prestarted()  # what the launcher does at exit
+@pytest.mark.parametrize("program", sorted(PRELOAD))
+def test_a_prestarted_child_never_adopted_ends_quietly_at_end_of_file(program):
+    launcher.prestart(program)
+    proc = launcher._prestarted[program]
+    launcher._discard_prestarted()  # what the launcher does at exit (after its preload: its imports work)
     assert proc.returncode == 0 and proc.stdout.read() == "" and not launcher._prestarted
 
 
