@@ -136,7 +136,8 @@ def run(args) -> int:
             lambda r: f"the same with `--mil`, {n * 5} runs", runs=1)
     if "procstart" in wanted:
         rep("fcu_process_start_s", lambda: users.process_start_s("fcu"), "start_s",
-            lambda r: "`python -m fcuemu.fcu --help`: interpreter, imports, argument parser")
+            lambda r: "`python -m fcuemu.fcu` alone (default links, no sim) to its ready line: interpreter, "
+                      "imports, set-up; `fcuemu sitl` hides most of it behind its own start (tools/launcher.py prestart)")
         rep("sim_process_start_s", lambda: users.process_start_s("sim"), "start_s")
     if "realtime" in wanted:
         runs = []

@@ -130,12 +130,18 @@ def campaign_runs_per_min(runs: int = 40, mil: bool = False, jobs: int = 2) -> d
     return {"runs_per_min": runs / wall * 60.0, "wall_s": wall}
 
 
-def process_start_s(which: str = "fcu") -> dict:
-    """Wall seconds of `python -m fcuemu.<which> --help`: the interpreter, the imports, the argument parser."""
+def process_start_s(which: str = "fcu", instance: int = 38) -> dict:
+    """Wall seconds from launching the fcu or the sim alone (default links, no state folder) to its ready line: the
+    interpreter, the imports, the set-up, its sockets bound; no peer (it would wait for one)."""
+    hil = f"udpout:127.0.0.1:{HIL_BASE_PORT + instance}" if which == "fcu" else "udp:127.0.0.1:0"
+    argv = [sys.executable, "-m", f"fcuemu.{which}", "--instance", str(instance), "--hil", hil]
     t0 = time.perf_counter()
-    r = subprocess.run([sys.executable, "-m", f"fcuemu.{which}", "--help"], capture_output=True, text=True,
-                       timeout=120)
-    wall = time.perf_counter() - t0
-    if r.returncode != 0:
-        raise RuntimeError(r.stderr[-500:])
-    return {"start_s": wall}
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        for line in proc.stdout:
+            if line.startswith("@fcuemu ") and '"ready"' in line:
+                return {"start_s": time.perf_counter() - t0}
+        raise RuntimeError(f"{which} ended before its ready line: {proc.stderr.read()[-500:]}")
+    finally:
+        os.killpg(proc.pid, 9)
+        proc.wait()
