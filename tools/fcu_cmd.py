@@ -26,11 +26,15 @@ def add_arguments(p) -> None:
 def run(args) -> int:
     from .airframes import fcu_defaults
 
-    if args.defaults is None:
-        fd, path = tempfile.mkstemp(prefix="fcuemu-defaults-", suffix=".json")
+    if args.defaults is not None:
+        return _fcu_run(args)
+    fd, path = tempfile.mkstemp(prefix="fcuemu-defaults-", suffix=".json")
+    try:
         with os.fdopen(fd, "w") as f:
             json.dump(fcu_defaults(args.airframe), f)
         args.defaults = path
         if args.airframe_name == "custom":
             args.airframe_name = os.path.splitext(os.path.basename(args.airframe))[0]
-    return _fcu_run(args)
+        return _fcu_run(args)
+    finally:
+        os.unlink(path)  # read at start; no file is left behind
