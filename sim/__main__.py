@@ -16,15 +16,12 @@ from .airframe import MOTOR_MODELS
 
 
 def _hil_url(text: str) -> str:
-    scheme, _, rest = text.partition(":")
-    if scheme in ("udp", "udpin"):
-        port = rest.rpartition(":")[2]
-        at.int_range(0, 65535)(port)
-    elif scheme == "pty":
-        if rest:
-            at.int_range(1, 100_000_000)(rest)
-    elif scheme != "serial" or not rest:
-        raise at.ArgumentTypeError(f"{text!r}: use udp:HOST:PORT, serial:DEVICE:BAUD or pty[:BAUD]")
+    from .link import HilUrlError, parse_hil_url
+
+    try:
+        parse_hil_url(text)
+    except HilUrlError as e:
+        raise at.ArgumentTypeError(str(e)) from None
     return text
 
 

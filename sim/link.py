@@ -31,12 +31,14 @@ from __future__ import annotations
 import select
 import sys
 import time
+from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import common as mavlink
 
 from fcuemu.iolib.fast import Decoder, Encoder
 from fcuemu.iolib.spin import SpinGovernor
-from fcuemu.iolib.transport import PtyDevice, UdpIn, open_transport
+from fcuemu.iolib.argtypes import ArgumentTypeError, int_range
+from fcuemu.iolib.transport import PtyDevice, Serial, UdpIn, parse_url
 from fcuemu.iolib.wire import SIM_COMPID
 
 from .commands import SimCommands
@@ -58,18 +60,58 @@ class PeerLost(RuntimeError):
     pass
 
 
-def open_hil_transport(url: str):
-    """`udp:HOST:PORT` (bound here; port 0 = the kernel picks), `serial:DEVICE[:BAUD]`, or `pty[:BAUD]`:
-    a serial line offered here (a pseudo-terminal; the firmware opens its `device` as a serial port)."""
+HIL_URL_FORMS = "udp:HOST:PORT, serial:DEVICE:BAUD or pty[:BAUD]"
+HIL_DEFAULT_BAUD = 921600
+
+
+class HilUrlError(ValueError):
+    """A `--hil` URL that is not one of `HIL_URL_FORMS`: the message names the URL and its bad field."""
+
+
+@dataclass(frozen=True)
+class HilUrl:
+    """A parsed HIL link URL: `kind` "udp" (`host`, `port`), "serial" (`device`, `baud`) or "pty" (`baud`)."""
+
+    kind: str
+    host: str = ""
+    port: int = 0
+    device: str = ""
+    baud: int = HIL_DEFAULT_BAUD
+
+
+def parse_hil_url(url: str) -> HilUrl:
+    """`udp:HOST:PORT` / `udpin:HOST:PORT` (no HOST: 127.0.0.1), `serial:DEVICE[:BAUD]` (the device as
+    `iolib.transport.parse_url` reads it), or `pty[:BAUD]`; `HilUrlError` otherwise."""
     scheme, _, rest = url.partition(":")
     if scheme in ("udp", "udpin"):
         host, _, port = rest.rpartition(":")
-        return udp_server(host or "127.0.0.1", int(port))
+        return HilUrl("udp", host=host or "127.0.0.1", port=_url_int(url, "port", port, 0, 65535))
     if scheme == "serial":
-        return open_transport(url, default_baud=921600)
+        if not rest:
+            raise HilUrlError(f"{url!r}: device missing (use {HIL_URL_FORMS})")
+        _, device, baud = parse_url(url, default_baud=HIL_DEFAULT_BAUD)
+        return HilUrl("serial", device=device, baud=baud)
     if scheme == "pty":
-        return PtyDevice(int(rest) if rest else 921600)
-    raise ValueError(f"bad HIL link URL {url!r}: use udp:HOST:PORT, serial:DEVICE:BAUD or pty[:BAUD]")
+        return HilUrl("pty", baud=_url_int(url, "baud", rest, 1, 100_000_000) if rest else HIL_DEFAULT_BAUD)
+    raise HilUrlError(f"{url!r}: use {HIL_URL_FORMS}")
+
+
+def _url_int(url: str, field: str, text: str, lo: int, hi: int) -> int:
+    try:
+        return int_range(lo, hi)(text)
+    except ArgumentTypeError as e:
+        raise HilUrlError(f"{url!r}: {field} {e}") from None
+
+
+def open_hil_transport(url: str):
+    """The transport of a HIL URL (`parse_hil_url`): UDP bound here (port 0 = the kernel picks), a serial
+    device, or a serial line offered here (a pseudo-terminal; the firmware opens its `device` as a serial port)."""
+    hil = parse_hil_url(url)
+    if hil.kind == "udp":
+        return udp_server(hil.host, hil.port)
+    if hil.kind == "serial":
+        return Serial(hil.device, hil.baud)
+    return PtyDevice(hil.baud)
 
 
 def udp_server(host: str, port: int) -> UdpIn:

@@ -180,6 +180,9 @@ CASES = [
     (["sim", "--instance", "-1"], "--instance"),
     (["sim", "--physics-dt-us", "0"], "--physics-dt-us"),
     (["sim", "--truth-rate", "-1"], "--truth-rate"),
+    (["sim", "--hil", "tcp:127.0.0.1:4560"], "--hil: 'tcp:127.0.0.1:4560': use udp:HOST:PORT, serial:DEVICE:BAUD"),
+    (["sim", "--hil", "udp:127.0.0.1:70000"], "--hil: 'udp:127.0.0.1:70000': port must be in [0, 65535]"),
+    (["sim", "--hil", "pty:0"], "--hil: 'pty:0': baud must be in [1, 100000000]"),
     # -- fcuemu vserial / replay
     (["vserial", "--baud", "-1"], "--baud"),
     (["vserial", "--rate-scale", "-2"], "--rate-scale"),
