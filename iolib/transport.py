@@ -454,6 +454,17 @@ class Serial(_Stream):
         self.port_obj.close()
 
 
+def open_raw_pty() -> tuple[int, int, str]:
+    """A pseudo-terminal as one end of a serial line: (controlling end, non-blocking; terminal end,
+    raw; the terminal end's device path, /dev/pts/N, which a program opens as a serial port)."""
+    import tty
+
+    master, slave = os.openpty()
+    tty.setraw(slave)  # no echo, no CR/LF translation: the line is 8-bit clean
+    os.set_blocking(master, False)
+    return master, slave, os.ttyname(slave)
+
+
 class PtyDevice(_Stream):
     """The device side of a serial line the simulator offers: a pseudo-terminal whose terminal end
     (`device`, /dev/pts/N) the firmware opens as its serial port. Bytes go straight between the two
@@ -462,12 +473,8 @@ class PtyDevice(_Stream):
     kind = "pty"
 
     def __init__(self, baud: int):
-        import tty
-
-        self._fd, self._slave = os.openpty()
-        tty.setraw(self._slave)  # no echo, no CR/LF translation: the line is 8-bit clean
-        os.set_blocking(self._fd, False)
-        self.device = os.ttyname(self._slave)  # kept open: our writes wait in the line until it is opened
+        # The terminal end is kept open: our writes wait in the line until the firmware opens it.
+        self._fd, self._slave, self.device = open_raw_pty()
         self.baud = baud
         self.port = None
         self.description = f"pty:{self.device}"

@@ -19,20 +19,15 @@ import select
 import signal
 import sys
 import time
-import tty
+
+from fcuemu.iolib.transport import open_raw_pty
 
 QUEUE_MAX = 65536
 
 
 def open_pair():
-    """Two raw ptys; returns (master_a, slave_a, path_a, master_b, slave_b, path_b)."""
-    ends = []
-    for _ in range(2):
-        master, slave = os.openpty()
-        tty.setraw(slave)  # no echo, no CR/LF translation: the line is 8-bit clean
-        os.set_blocking(master, False)
-        ends += [master, slave, os.ttyname(slave)]
-    return tuple(ends)
+    """Two raw ptys (`iolib.transport.open_raw_pty`); returns (master_a, slave_a, path_a, master_b, slave_b, path_b)."""
+    return open_raw_pty() + open_raw_pty()
 
 
 class Pump:

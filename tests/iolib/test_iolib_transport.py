@@ -1,12 +1,13 @@
 """The shared transports: URL forms, UDP both ways, one-call waits, TCP server and client, atomic files."""
 
 import os
+import select
 import time
 
 import pytest
 
 from fcuemu.iolib.files import atomic_write
-from fcuemu.iolib.transport import TcpClient, TransportError, UdpIn, open_transport, parse_url
+from fcuemu.iolib.transport import TcpClient, TransportError, UdpIn, open_raw_pty, open_transport, parse_url
 
 
 @pytest.mark.parametrize("url,expected", [
@@ -135,6 +136,25 @@ def test_a_client_that_cannot_connect_says_so_within_its_timeout():
     with pytest.raises(TransportError, match="cannot connect"):
         TcpClient("127.0.0.1", 1, timeout_s=0.5)
     assert time.monotonic() - t0 < 3
+
+
+def test_a_raw_pty_is_8_bit_clean_and_its_controlling_end_never_blocks():
+    master, slave, device = open_raw_pty()
+    try:
+        assert device.startswith("/dev/") and os.ttyname(slave) == device
+        assert not os.get_blocking(master)
+        with pytest.raises(BlockingIOError):
+            os.read(master, 1)  # nothing written yet: no wait
+        frame = bytes(range(256)) + b"\r\n\x03\x04"  # CR, LF, ^C, ^D pass as bytes
+        os.write(slave, frame)
+        got = b""
+        deadline = time.monotonic() + 5.0
+        while len(got) < len(frame) and select.select([master], [], [], max(0.0, deadline - time.monotonic()))[0]:
+            got += os.read(master, 4096)
+        assert got == frame  # no echo, no CR/LF translation, no signals
+    finally:
+        os.close(master)
+        os.close(slave)
 
 
 def test_atomic_write_replaces_whole_files_and_leaves_no_temporaries(tmp_path):
