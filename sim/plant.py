@@ -6,7 +6,8 @@
     s = plant.sample_sensors(); g = plant.sample_gps()
 
 Each physics step: gusts advance (wind held over the step), fixed-step RK4 (sim.integrator),
-quaternion renormalised, ground contact projected (sim.environment), battery drained.
+quaternion renormalised, ground contact projected (sim.environment), obstacle contact (sim.contact),
+battery drained.
 Time is an integer count of microseconds. Nothing here reads a clock or does I/O.
 """
 
@@ -21,6 +22,7 @@ from fcuemu.iolib.wire import FAULTS as WIRE_FAULTS
 
 from .airframe import Airframe
 from .battery import Battery, BatteryReading
+from .contact import ObstacleContact
 from .dynamics import (G0, N_STATE, P, PZ, Q, QW, QX, QY, QZ, R, VX, VY, VZ, W1, W2, W3, W4, Model,
                        quat_from_euler, rest_state, specific_force_frd, world_to_body)
 from .environment import ZURICH_MAG_NED_GAUSS, Wind, ground_contact, isa_altitude_m
@@ -39,8 +41,6 @@ from .sensors.readings import (ACCEL_BITS, BARO_BITS, GYRO_BITS, MAG_BITS, GpsRe
 __all__ = ["Plant", "PlantConfig", "Truth", "BatteryReading", "SensorReading", "GpsReading", "FAULTS",
            "FailureError"]
 
-CONTACT_M = 1e-6  # touching: the vehicle's sphere within this of an obstacle's surface
-RELEASE_M = 0.05  # a contact ends once the sphere is this far from the surface
 FAULTS = tuple(WIRE_FAULTS)  # the faults the plant models, by the names the wire contract gives them
 _MOTOR_UNIT, _BATTERY_UNIT = FAILURE_UNITS["motor"], FAILURE_UNITS["battery"]
 _WRONG = FAILURE_TYPES["wrong"]
@@ -147,14 +147,10 @@ class Plant:
         self._battery = Battery(af.battery, cfg.initial_soc)
         self._w_cmd = (0.0, 0.0, 0.0, 0.0)
         self.time_us = 0
-        # The world: contact with an obstacle (the vehicle a sphere of its arm radius), the range sensor.
+        # The world: contact with an obstacle (sim/contact.py: the vehicle a sphere of its arm radius),
+        # the range sensor.
         w = cfg.world
-        self._obstacles = bool(w is not None and w.obstacles)
-        self._arm_r = af.arm_radius_m
-        self._collision = False
-        self._collisions = 0
-        self._clearance = math.inf
-        self._world_events: list = []  # (time_us, severity, text) not yet taken
+        self._obstacles = ObstacleContact(w, af.arm_radius_m) if w is not None and w.obstacles else None
         self._range = None
         if w is not None and w.range_sensor is not None:
             from .sensors.common import Schedule
@@ -173,8 +169,8 @@ class Plant:
         self._baro_value = (0.0, 0.0, 0.0)
         self._held = None  # (qw, qx, qy, qz) while held still in a pose
         self._hold_next = False  # a pose change waiting for the next physics step
-        if self._obstacles:
-            self._check_contact()
+        if self._obstacles is not None:
+            self._x = self._obstacles.check(self._x, self.time_us)
 
     # -- snapshots (sim/snapshot.py): the state without the code built from it -------------
     _DERIVED = ("model", "_rk4", "_dc", "_kq")  # rebuilt from the airframe, gravity, efficiencies, torque
@@ -216,8 +212,8 @@ class Plant:
         if self._dc:  # the currents that carry the rotors' load at these speeds
             self._i_arm = [self.model.dc.steady_current(w, k) for w, k in zip(x[W1:], self.model.kq)]
         self._contact()
-        if self._obstacles:
-            self._check_contact()
+        if self._obstacles is not None:
+            self._x = self._obstacles.check(self._x, self.time_us)
 
     def set_wind(self, wind_ned_m_s, gust_std_m_s: float = 0.0) -> None:
         self._wind.set(wind_ned_m_s, gust_std_m_s)
@@ -362,77 +358,32 @@ class Plant:
         else:
             self._on_ground = False
         self._x = x
-        if self._obstacles:
-            self._check_contact(h)
+        if self._obstacles is not None:
+            self._x = self._obstacles.check(x, self.time_us, h)
         k1, k2, k3, k4 = self._kq
         w1, w2, w3, w4 = x[W1], x[W2], x[W3], x[W4]
         self._battery.step(k1 * w1 * w1 * w1 + k2 * w2 * w2 * w2 + k3 * w3 * w3 * w3 + k4 * w4 * w4 * w4, h)
-
-    def _check_contact(self, h: float = 0.0) -> None:
-        """Clearance to the nearest obstacle; in contact the vehicle is put back on the obstacle's surface
-        and loses its speed into it (a plastic contact, as the ground's); a new contact is reported once
-        (an event), with the vehicle time at the end of this physics step."""
-        x = self._x
-        world = self.config.world
-        d, k = world.nearest(x[0], x[1], -x[PZ])
-        self._clearance = d - self._arm_r
-        # in contact from touching until 5 cm clear: a vehicle scraping along a wall is one contact
-        hit = self._clearance < CONTACT_M or (self._collision and self._clearance < RELEASE_M)
-        if self._clearance < 0.0:
-            self._push_out(world, -self._clearance)
-        if hit and not self._collision:
-            self._collisions += 1
-            t_us = self.time_us + int(round(h * 1e6))
-            v = math.sqrt(x[VX] * x[VX] + x[VY] * x[VY] + x[VZ] * x[VZ])
-            self._world_events.append((t_us, 2, f"Collision: {self.config.world.describe(k)} at {v:.1f} m/s"))
-        self._collision = hit
-
-    def _push_out(self, world, depth: float) -> None:
-        """Move the vehicle `depth` along the obstacle's outward normal; remove the velocity into it."""
-        x = self._x
-        n, e, a = x[0], x[1], -x[PZ]
-        eps = 1e-5
-        gn = world.distance_m(n + eps, e, a) - world.distance_m(n - eps, e, a)
-        ge = world.distance_m(n, e + eps, a) - world.distance_m(n, e - eps, a)
-        ga = world.distance_m(n, e, a + eps) - world.distance_m(n, e, a - eps)
-        norm = math.sqrt(gn * gn + ge * ge + ga * ga)
-        if norm == 0.0:
-            return
-        un, ue, ud = gn / norm, ge / norm, -ga / norm  # outward, NED
-        x = list(x)
-        x[0] += un * depth
-        x[1] += ue * depth
-        x[PZ] += ud * depth
-        v_in = x[VX] * un + x[VY] * ue + x[VZ] * ud
-        if v_in < 0.0:
-            x[VX] -= v_in * un
-            x[VY] -= v_in * ue
-            x[VZ] -= v_in * ud
-        self._x = x
 
     # -- outputs ------------------------------------------------------------
     @property
     def collision(self) -> bool:
         """The vehicle (a sphere of its arm radius) touches an obstacle now (pressed against it, or hitting it)."""
-        return self._collision
+        return self._obstacles is not None and self._obstacles.collision
 
     @property
     def collisions(self) -> int:
         """How many contacts began so far."""
-        return self._collisions
+        return 0 if self._obstacles is None else self._obstacles.collisions
 
     @property
     def clearance_m(self) -> float:
         """Distance from the vehicle's sphere to the nearest obstacle, before any push-out this step
         (negative: it went into one; inf: no obstacles)."""
-        return self._clearance
+        return math.inf if self._obstacles is None else self._obstacles.clearance_m
 
     def take_world_events(self) -> list:
         """The world's reports since the last call, (time_us, MAVLink severity, text): collisions."""
-        if not self._world_events:
-            return ()
-        out, self._world_events = self._world_events, []
-        return out
+        return () if self._obstacles is None else self._obstacles.take_events()
 
     def sample_ranges(self):
         """The range sensor's sectors when a sample is due (sim.world.RangeSensor), else None (and
