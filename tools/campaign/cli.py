@@ -43,7 +43,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _ray_address(text: str) -> str:
-    from .engines import check_address
+    from .ray_engine import check_address
 
     try:
         return check_address(text)
@@ -76,7 +76,7 @@ def run(args) -> int:
         campaign = campaign.with_mode("mil")
     runs = campaign.expand()
     if args.engine == "ray" and args.address and not args.list:
-        from .engines import probe_address
+        from .ray_engine import probe_address
 
         try:  # before anything is written: an unreachable cluster is a bad option
             probe_address(args.address)
@@ -155,7 +155,8 @@ def run(args) -> int:
     engine = None
     t0 = time.monotonic()
     try:
-        from .engines import LocalEngine, RayEngine
+        from .engines import LocalEngine
+        from .ray_engine import RayEngine
 
         if args.engine == "ray":
             engine = RayEngine(args.jobs, retries, address=args.address, window=args.window)
