@@ -37,7 +37,9 @@ import tempfile
 from .files import atomic_write
 
 MAGIC = b"FCUEMU-SNAPSHOT\n"
-FORMAT_VERSION = 1
+# The layout of the captured state: raised whenever an anchor's state changes shape (a snapshot
+# from an older build is then refused in one line at load, not a failure some steps later).
+FORMAT_VERSION = 2  # 2: the sim's obstacle contact is its own object (sim/contact.py)
 SUFFIX = ".fcuemu-snapshot"
 
 

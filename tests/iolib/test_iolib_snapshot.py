@@ -8,6 +8,8 @@ import pytest
 
 from fcuemu.iolib import snapshot as snap
 
+_FORMAT = f'"format": {snap.FORMAT_VERSION}'.encode()
+
 
 class Part:
     def __init__(self, value, other=None):
@@ -45,7 +47,7 @@ def test_pack_unpack_round_trip():
     (_file()[:-10], "truncated"),
     (_file() + b"x", "after the last part"),
     (_file().replace(b"fcu-bytesfcu", b"fcu-bytesFCU", 1), "damaged (SHA-256 mismatch)"),
-    (_file().replace(b'"format": 1', b'"format": 99'), "format version 99, this fcuemu reads version 1"),
+    (_file().replace(_FORMAT, b'"format": 99'), f"format version 99, this fcuemu reads version {snap.FORMAT_VERSION}"),
 ])
 def test_a_bad_file_is_refused_with_one_line(data, words):
     with pytest.raises(snap.SnapshotError) as e:

@@ -107,7 +107,7 @@ def test_reset_and_bad_files_leave_the_vehicle_as_it_was(tmp_path):
         other.run_to(8000)
         bad = {
             "another airframe": (other.snapshot(), "taken with airframe 'seed001', this vehicle flies 'luukkonen'"),
-            "another format": (good.replace(b'"format": 1', b'"format": 3', 1), "format version 3"),
+            "another format": (good.replace(f'"format": {snap.FORMAT_VERSION}'.encode(), b'"format": 98', 1), "format version 98"),
             "truncated": (good[:-1000], "truncated"),
             "foreign": (b"GIF89a" + bytes(500), "not an fcuemu snapshot"),
         }

@@ -64,7 +64,7 @@ def _bad_files(good: bytes, tmp_path):
     meta, parts = snap.unpack(good)
     other = MilVehicle("seed001", seed=4).snapshot()
     yield "another airframe", other, "taken with airframe 'seed001', this vehicle flies 'luukkonen'"
-    yield "another format", good.replace(b'"format": 1', b'"format": 2', 1), "format version 2"
+    yield "another format", good.replace(f'"format": {snap.FORMAT_VERSION}'.encode(), b'"format": 99', 1), "format version 99"
     yield "truncated", good[: len(good) // 2], "truncated"
     yield "foreign", b"\x89PNG\r\n\x1a\n" + good[8:], "not an fcuemu snapshot"
     yield "no fcu part", snap.pack(meta, {"sim": parts["sim"]}), "lacks the sim or the fcu part"
