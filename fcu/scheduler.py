@@ -144,17 +144,24 @@ class Scheduler:
         self._started = bool(timing["started"])
         self.ticks = int(timing["ticks"])
 
+    def _share_pct(self, task: Task) -> float:
+        """Share of the control period `task` uses on average, percent (2 decimals)."""
+        per_tick = task.stats.total_ns / 1000.0 / max(self.ticks, 1)
+        return round(100.0 * per_tick / self.tick_period_us, 2)
+
+    def load_pct(self) -> float:
+        """Share of the control period the whole table uses on average (SYS_STATUS load): the sum of
+        `report()`'s period_share_pct, without building the report (its p99 walks every histogram)."""
+        return sum(self._share_pct(task) for task in self.tasks)
+
     def report(self) -> dict:
         """Per-task execution profile, in table order."""
-        period_us = self.tick_period_us
         out = {}
         for task in self.tasks:
             s = task.stats.summary()
             s["rate_hz"] = task.rate_hz
             s["budget_us"] = task.budget_us
-            # Share of the control period this task uses on average.
-            per_tick = task.stats.total_ns / 1000.0 / max(self.ticks, 1)
-            s["period_share_pct"] = round(100.0 * per_tick / period_us, 2)
+            s["period_share_pct"] = self._share_pct(task)
             out[task.name] = s
         return out
 

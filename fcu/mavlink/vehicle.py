@@ -98,7 +98,7 @@ class VehicleInterface:
     def _load_pct(self) -> float:
         if self.sched is None:
             return 0.0
-        return sum(s["period_share_pct"] for s in self.sched.report().values())
+        return self.sched.load_pct()
 
     # -- outgoing ---------------------------------------------------------------------
     def statustext(self, severity: int, text: str) -> None:
