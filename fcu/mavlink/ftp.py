@@ -105,7 +105,7 @@ class FtpServer:
 
     @property
     def active(self) -> bool:
-        return bool(self.crc_jobs) or any(s.burst for s in self.sessions.values())
+        return bool(self.crc_jobs) or bool(self.sessions) and any(s.burst for s in self.sessions.values())
 
     # -- paths ---------------------------------------------------------------------------------
     def resolve(self, text: str) -> str:

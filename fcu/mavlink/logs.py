@@ -73,7 +73,7 @@ class LogServer:
 
     @property
     def active(self) -> bool:
-        return any(s.listing or s.sending for s in self.sessions.values())
+        return bool(self.sessions) and any(s.listing or s.sending for s in self.sessions.values())
 
     def _scan(self) -> list:
         if self.log_dir is None:

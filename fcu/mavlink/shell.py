@@ -51,7 +51,7 @@ class ShellServer:
 
     @property
     def active(self) -> bool:
-        return any(c.out for c in self.consoles.values())
+        return bool(self.consoles) and any(c.out for c in self.consoles.values())
 
     def handle(self, ep, msg) -> None:
         if msg.device != DEV_SHELL or msg.flags & FLAG_REPLY:

@@ -64,8 +64,9 @@ class Telemetry:
             self.links.broadcast(m.MAVLink_statustext_message(severity, chunk, self._text_id, seq))
 
     def flush_events(self) -> None:
-        for e in self._fw.take_events():
-            self.statustext(e.severity, e.text)
+        if self._fw.events:  # (every tick: most have none)
+            for e in self._fw.take_events():
+                self.statustext(e.severity, e.text)
 
     def heartbeat(self):
         return STREAMS["HEARTBEAT"].build(self)
