@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import inspect
 import struct
+from operator import itemgetter
 
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -13,11 +14,8 @@ _STX = mavlink.PROTOCOL_MARKER_V2
 
 try:  # the CRC implementation pymavlink itself uses when it is installed
     from fastcrc.crc16 import mcrf4xx as _mcrf4xx
-
-    def _crc(data: bytes) -> int:
-        return _mcrf4xx(data, 0xFFFF)
 except ImportError:  # pragma: no cover - pymavlink's pure-Python CRC
-    def _crc(data: bytes) -> int:
+    def _mcrf4xx(data: bytes, _init: int) -> int:  # (always called with pymavlink's start value 0xFFFF)
         return mavlink.x25crc(data).crc
 
 
@@ -41,6 +39,9 @@ class Encoder:
         self.crc_extra = bytes((msg_class.crc_extra,))
         self.msgid = msg_class.id
         self.arrays = any(n > 1 for n in self.lengths)
+        # Without arrays the wire order is a permutation of the arguments: one C call takes them
+        # (a message of one field is its arguments).
+        self._pick = None if self.arrays else itemgetter(*self.wire_to_ctor) if len(self.lengths) > 1 else tuple
         # The constructor's defaults (MAVLink 2 extension fields), for arguments left out.
         params = list(inspect.signature(msg_class.__init__).parameters.values())[1:]
         self.n_fields = len(params)
@@ -66,7 +67,7 @@ class Encoder:
                 else:
                     values.append(args[w])
         else:
-            values = [args[w] for w in self.wire_to_ctor]
+            values = self._pick(args)
         payload = self.payload.pack(*values)
         # MAVLink 2 drops trailing zero bytes of the payload (at least one byte stays).
         payload = payload.rstrip(b"\x00") or payload[:1]
@@ -76,7 +77,7 @@ class Encoder:
         head = _HEADER.pack(_STX, len(payload), 0, 0, seq, mav.srcSystem, mav.srcComponent, msgid & 0xFFFF,
                             msgid >> 16)
         body = head + payload
-        return body + _CRC.pack(_crc(body[1:] + self.crc_extra))
+        return body + _CRC.pack(_mcrf4xx(body[1:] + self.crc_extra, 0xFFFF))
 
 
 class Decoder:
@@ -100,6 +101,10 @@ class Decoder:
         for w in range(n):
             self.ctor_slices[ctor_of_wire[w]] = (starts[w], self.lengths[w])
         self.arrays = any(length > 1 for length in self.lengths)
+        # Without arrays a field is one value of the unpacked tuple: one C call picks them all
+        # (a message of one field is its unpacked tuple).
+        picks = [s for s, _ in self.ctor_slices]
+        self._pick = None if self.arrays else itemgetter(*picks) if n > 1 else tuple
 
     def fields(self, data: bytes):
         """Constructor-order field values (arrays as lists), or None if `data` is not one valid frame."""
@@ -110,7 +115,7 @@ class Decoder:
             return None
         if data[7] | (data[8] << 8) | (data[9] << 16) != self.msgid:
             return None
-        if _crc(data[1:10 + plen] + self.crc_extra) != data[10 + plen] | (data[11 + plen] << 8):
+        if _mcrf4xx(data[1:10 + plen] + self.crc_extra, 0xFFFF) != data[10 + plen] | (data[11 + plen] << 8):
             return None
         payload = data[10:10 + plen]
         if plen < self.size:
@@ -119,10 +124,7 @@ class Decoder:
             payload = payload[:self.size]
         flat = self.payload.unpack(payload)
         if not self.arrays:
-            out = [0] * len(flat)
-            for i, (s, _) in enumerate(self.ctor_slices):
-                out[i] = flat[s]
-            return out
+            return list(self._pick(flat))
         return [flat[s] if n == 1 else list(flat[s:s + n]) for s, n in self.ctor_slices]
 
     def split_last(self, data: bytes):
