@@ -88,13 +88,13 @@ def main(argv: list[str] | None = None) -> int:
 
 def _main(argv: list[str]) -> int:
     selected = next((a for a in argv if not a.startswith("-")), None)
-    available = _available()
-    if selected not in available:
-        selected = None
     if selected in PRESTART and not {"-h", "--help"} & set(argv):
         from .launcher import prestart
 
         prestart(*PRESTART[selected])
+    available = _available()
+    if selected not in available:
+        selected = None
     parser = build_parser(selected)
     try:
         args = parser.parse_args(argv)

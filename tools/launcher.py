@@ -29,7 +29,6 @@ import subprocess
 import sys
 import threading
 import time
-from dataclasses import dataclass, field
 
 EVENT_PREFIX = "@fcuemu "
 CHILD_MODULE = "fcuemu.tools.child"  # `python -m CHILD_MODULE PROGRAM ARGS...` (tools/child.py)
@@ -40,14 +39,17 @@ class LaunchError(RuntimeError):
     pass
 
 
-@dataclass
 class Child:
-    name: str
-    proc: subprocess.Popen
-    events: "queue.Queue[dict]" = field(default_factory=queue.Queue)
-    ready: dict | None = None
-    summary: dict | None = None
-    lines: list = field(default_factory=list)
+    """A supervised child: its process, its `@fcuemu` events, its ready and summary lines (a plain
+    class: `fcuemu sitl` imports this module before it prestarts the fcu, dataclasses cost ~14 ms)."""
+
+    def __init__(self, name: str, proc: subprocess.Popen):
+        self.name = name
+        self.proc = proc
+        self.events: "queue.Queue[dict]" = queue.Queue()
+        self.ready: dict | None = None
+        self.summary: dict | None = None
+        self.lines: list = []
 
     @property
     def pid(self) -> int:
