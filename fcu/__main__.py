@@ -9,15 +9,34 @@ from fcuemu.iolib import argtypes as at
 from fcuemu.iolib.wire import API_BASE_PORT, GCS_PORT, HIL_BASE_PORT, MAX_INSTANCES
 
 
+def mavlink_url(text: str, with_spec: bool = False) -> str:
+    """An argparse type: a MAVLink URL the fcu can open (iolib.transport's forms), with a link spec
+    after ';' when `with_spec`; a bad port, baud, form or spec is refused before anything starts."""
+    from fcuemu.iolib.transport import TransportError, parse_url
+
+    from .mavlink.linkspec import parse_link_spec, split_url
+
+    base, spec = split_url(text) if with_spec else (text, "")
+    try:
+        kind = parse_url(base)[0]
+        parse_link_spec(spec)
+    except (TransportError, ValueError) as e:
+        raise at.ArgumentTypeError(str(e)) from None
+    if kind == "other":
+        raise at.ArgumentTypeError(f"{base!r}: not udpin:, udpout:, tcpin:, tcp: or serial:DEVICE:BAUD")
+    return text
+
+
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--instance", type=at.int_range(0, MAX_INSTANCES - 1), default=0, help=f"N: sysid 1+N, API link to {API_BASE_PORT}+N, HIL {HIL_BASE_PORT}+N")
     p.add_argument("--sysid", type=at.int_range(1, 255), default=None, help="MAVLink system id (default 1 + instance)")
-    p.add_argument("--hil", default=None, help=f"link to the sim: udpout:HOST:PORT (default 127.0.0.1:{HIL_BASE_PORT}+N) "
+    p.add_argument("--hil", default=None, type=mavlink_url, help=f"link to the sim: udpout:HOST:PORT (default 127.0.0.1:{HIL_BASE_PORT}+N) "
                    "or serial:DEVICE:BAUD")
     p.add_argument("--mavlink", action="append", default=[], metavar="URL[;SPEC]",
+                   type=lambda text: mavlink_url(text, with_spec=True),
                    help="extra MAVLink endpoint (udpin:, udpout:, tcpin:, serial:DEV:BAUD); repeatable; a link "
                         "spec after ';' emulates a radio on it, e.g. 'udpin:0.0.0.0:14560;loss=0.2,latency=80ms'")
-    p.add_argument("--gcs-url", default=None, metavar="URL",
+    p.add_argument("--gcs-url", default=None, metavar="URL", type=mavlink_url,
                    help=f"the GCS link's endpoint instead of udpout:127.0.0.1:{GCS_PORT} (e.g. serial:/dev/pts/3:57600)")
     p.add_argument("--gcs-link", default=None, metavar="SPEC",
                    help="emulate a radio on the GCS link: 'baud=57600,loss=0.1,burst=3,latency=80ms,jitter=20ms,"

@@ -72,6 +72,8 @@ def parse_url(url: str, default_baud: int = 57600) -> tuple[str, str, int]:
         for sep in (":", ","):
             dev, s, b = body.rpartition(sep)
             if s and b.isdigit() and dev:
+                if int(b) <= 0:
+                    raise TransportError(f"bad MAVLink URL {url!r}: the baud rate must be positive (got {b})")
                 return "serial", dev, int(b)
         return "serial", body, default_baud
     scheme, sep, rest = u.partition(":")
@@ -80,6 +82,9 @@ def parse_url(url: str, default_baud: int = 57600) -> tuple[str, str, int]:
         if not s or not port.isdigit():
             raise TransportError(f"bad MAVLink URL {url!r}: expected {scheme}:HOST:PORT")
         kind = "udpin" if scheme == "udp" else scheme
+        lowest = 0 if kind in ("udpin", "tcpin") else 1  # a listener may take 0: the kernel picks
+        if not lowest <= int(port) <= 65535:
+            raise TransportError(f"bad MAVLink URL {url!r}: port must be in [{lowest}, 65535] (got {port})")
         default_host = "0.0.0.0" if kind in ("udpin", "tcpin") else "127.0.0.1"
         if kind in ("udpout", "tcp") and host == "0.0.0.0":
             host = "127.0.0.1"

@@ -28,6 +28,19 @@ def test_bad_urls_are_clear_errors():
         open_transport("ws:host:1")
 
 
+@pytest.mark.parametrize("url,words", [
+    ("udpout:127.0.0.1:99999", r"port must be in \[1, 65535\] \(got 99999\)"),
+    ("udpin:0.0.0.0:70000", r"port must be in \[0, 65535\] \(got 70000\)"),
+    ("tcp:localhost:0", r"port must be in \[1, 65535\] \(got 0\)"),
+    ("serial:/dev/ttyUSB0:0", "the baud rate must be positive"),
+])
+def test_a_port_or_baud_out_of_range_is_a_clear_error_before_any_socket(url, words):
+    with pytest.raises(TransportError, match=words):
+        parse_url(url)
+    with pytest.raises(TransportError, match=words):
+        open_transport(url)
+
+
 def test_udp_both_ways_and_the_kernel_picks_the_port():
     server = open_transport("udpin:127.0.0.1:0")
     client = open_transport(f"udpout:127.0.0.1:{server.port}")
