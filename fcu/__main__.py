@@ -60,9 +60,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--log-dir", default=None, help="write fcu.tlog and fcu_steps.bin here")
     p.add_argument("--snapshot-dir", default=None, metavar="DIR",
                    help="snapshot slots (shared with the sim); default: a private directory per system id")
-    p.add_argument("--state-dir", default=None, metavar="DIR",
+    p.add_argument("--state-dir", default=None, metavar="DIR", type=lambda text: None if text == "none" else text,
                    help="the vehicle's state folder (PX4's rootfs): parameters (unless --params), ULog flight logs, "
-                        "the FTP root; kept across restarts (fcu/storage.py)")
+                        "the FTP root; kept across restarts (fcu/storage.py); none (the default): no state folder, "
+                        "as for `fcuemu sitl --state-dir none`")
     p.add_argument("--realtime", action="store_true", help="monotonic-deadline loop (no lockstep)")
     p.add_argument("--peer-timeout", type=at.positive, default=1.0, help="wall seconds of sim silence before failing safe")
     p.add_argument("--rt-priority", type=at.int_range(0, 99), default=50,
