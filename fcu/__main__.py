@@ -10,20 +10,14 @@ from fcuemu.iolib.wire import API_BASE_PORT, GCS_PORT, HIL_BASE_PORT, MAX_INSTAN
 
 
 def mavlink_url(text: str, with_spec: bool = False) -> str:
-    """An argparse type: a MAVLink URL the fcu can open (iolib.transport's forms), with a link spec
-    after ';' when `with_spec`; a bad port, baud, form or spec is refused before anything starts."""
-    from fcuemu.iolib.transport import TransportError, parse_url
+    """An argparse type: a MAVLink URL the fcu can open, with a link spec after ';' when `with_spec`
+    (mavlink/linkspec.py `check_endpoint`); a bad one is refused before anything starts."""
+    from .mavlink.linkspec import check_endpoint
 
-    from .mavlink.linkspec import parse_link_spec, split_url
-
-    base, spec = split_url(text) if with_spec else (text, "")
     try:
-        kind = parse_url(base)[0]
-        parse_link_spec(spec)
-    except (TransportError, ValueError) as e:
-        raise at.ArgumentTypeError(str(e)) from None
-    if kind == "other":
-        raise at.ArgumentTypeError(f"{base!r}: not udpin:, udpout:, tcpin:, tcp: or serial:DEVICE:BAUD")
+        check_endpoint(text, with_spec)
+    except at.InputError as e:
+        raise at.ArgumentTypeError(f"{text!r}: {e}") from None
     return text
 
 

@@ -81,8 +81,7 @@ def check_params(spec) -> None:
 
 
 def check_links(spec) -> None:
-    from fcuemu.fcu.mavlink.linkspec import parse_link_spec, split_url
-    from fcuemu.iolib.transport import TransportError, parse_url
+    from fcuemu.fcu.mavlink.linkspec import check_endpoint, parse_link_spec
 
     for option, text in (("--gcs-link", spec.gcs_link_spec), ("--api-link", spec.api_link_spec)):
         try:
@@ -91,13 +90,9 @@ def check_links(spec) -> None:
             raise InputError(f"{option}: {e}") from None
     for url in spec.mavlink:
         try:
-            address, spec_text = split_url(url)
-            parse_link_spec(spec_text)
-            kind = parse_url(address)[0]
-        except (InputError, TransportError) as e:
+            check_endpoint(url)
+        except InputError as e:
             raise InputError(f"--mavlink {url!r}: {e}") from None
-        if kind == "other":
-            raise InputError(f"--mavlink {url!r}: not udpin:, udpout:, tcpin:, tcp: or serial:DEVICE:BAUD")
     path = spec.signing_file or (os.path.splitext(spec.params_file)[0] + ".signing.json" if spec.params_file else None)
     if spec.signing_key is None and not (path and os.path.exists(path)):
         return

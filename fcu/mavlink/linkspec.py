@@ -192,6 +192,22 @@ def split_url(url: str) -> tuple[str, str]:
     return base, spec
 
 
+def check_endpoint(url: str, with_spec: bool = True) -> None:
+    """InputError unless `url` is an endpoint the fcu can open (iolib.transport's forms, its port or
+    baud in range), with a valid link spec after ';' when `with_spec`; nothing is opened. The caller
+    names the option and the URL before the message."""
+    from fcuemu.iolib.transport import TransportError, parse_url
+
+    base, spec = split_url(url) if with_spec else (url, "")
+    parse_link_spec(spec)
+    try:
+        kind = parse_url(base)[0]
+    except TransportError as e:
+        raise InputError(str(e)) from None
+    if kind == "other":
+        raise InputError("not udpin:, udpout:, tcpin:, tcp: or serial:DEVICE:BAUD")
+
+
 @dataclass
 class LinkConfig:
     """The fcu's link options (from its command line), handed to the VehicleInterface."""

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import os
 import re
+import signal
 import socket
 import subprocess
 import sys
@@ -143,5 +144,5 @@ def process_start_s(which: str = "fcu", instance: int = 38) -> dict:
                 return {"start_s": time.perf_counter() - t0}
         raise RuntimeError(f"{which} ended before its ready line: {proc.stderr.read()[-500:]}")
     finally:
-        os.killpg(proc.pid, 9)
+        os.killpg(proc.pid, signal.SIGKILL)
         proc.wait()
