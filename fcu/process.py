@@ -166,6 +166,7 @@ class FcuProcess:
         self.last_sensor_t = -1
         self.last_controls_bytes = None
         self.last_hil_rx = None  # wall time of the simulator's last datagram; None: not heard yet
+        self._to_sim_waiting: list = []  # simulator commands from clients before the sim answered
         self._controls_sent = 0.0  # perf_counter when our last controls left
         self.sample_gap_s = 1.0  # from our controls to the sim's next sample (lockstep spin or block)
         self.started_wall = time.monotonic()
@@ -230,6 +231,8 @@ class FcuProcess:
         if not t.datagram:  # a serial line: a byte stream
             data = t.recv()
             if data:
+                if self.last_hil_rx is None:
+                    self._sim_answered()
                 self.last_hil_rx = time.monotonic()
                 ep.stats.rx_bytes += len(data)
                 # The sim writes a cycle's frames at once, the sensor sample last: when the read
@@ -265,6 +268,8 @@ class FcuProcess:
             if msgs:
                 self._on_hil(msgs)
         if got:
+            if self.last_hil_rx is None:
+                self._sim_answered()
             self.last_hil_rx = time.monotonic()
 
     def _on_hil(self, msgs) -> None:
@@ -299,7 +304,21 @@ class FcuProcess:
             self.steplog.cut(t_us - 1)
 
     def _forward_to_sim(self, msg) -> None:
+        """A client's simulator command (time control, disturbances, snapshots) on to the sim.
+
+        Until the sim has answered our hello it has not adopted us, and drops what we send as a
+        stranger's (sim/link.py `wait_for_firmware`): such a command waits here until it has."""
+        if self.last_hil_rx is None:
+            self._to_sim_waiting.append(msg)
+            return
         self.hil.send(msg)
+
+    def _sim_answered(self) -> None:
+        """The sim's first datagram: send it the commands that waited for it."""
+        self.last_hil_rx = time.monotonic()
+        waiting, self._to_sim_waiting = self._to_sim_waiting, []
+        for msg in waiting:
+            self.hil.send(msg)
 
     def _task_hil_out(self, t_us: int) -> None:
         out = self.fw.bus.actuator_outputs

@@ -125,6 +125,9 @@ class SimVehicle:
                 self.conn.setup_signing(key_from_text(self.spec.signing_key), sign_outgoing=True,
                                         allow_unsigned_callback=lambda mav, msg_id: True)
             self.conn.mav.heartbeat_send(m.MAV_TYPE_ONBOARD_CONTROLLER, m.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+            # Ask for a HEARTBEAT now rather than wait for the 1 Hz one (up to a second of every start).
+            self.conn.mav.command_long_send(self.sysid, 1, m.MAV_CMD_REQUEST_MESSAGE, 0,
+                                            m.MAVLINK_MSG_ID_HEARTBEAT, 0, 0, 0, 0, 0, 0)
             if self.conn.wait_heartbeat(timeout=10) is None:
                 raise VehicleError("no heartbeat from the fcu on its time-control endpoint")
         except BaseException:

@@ -1,5 +1,7 @@
 """Time control: pause a flying vehicle, step exactly N periods, run until a predicate, all deterministic."""
 
+import socket
+import sys
 import time
 
 import numpy as np
@@ -8,6 +10,7 @@ from pymavlink import mavutil
 
 from fcuemu.iolib.steplog import read
 from fcuemu.iolib.wire import SIM_CONTROL_CMD, SIM_PAUSE, SIM_RUN, SIM_STEP
+from fcuemu.tools.launcher import ProcessGroup
 from fcuemu.tools.vehicle import SimVehicle, m
 
 
@@ -99,3 +102,44 @@ def test_pause_reports_where_the_vehicle_stands_and_steps_are_exact(vehicle_fact
             assert _truth_time_us(conn, v.sysid) == t1 * 1000
     finally:
         conn.close()
+
+
+def test_a_time_control_command_sent_before_the_sim_has_the_fcu_waits_for_it():
+    """A step commanded while the fcu still greets a simulator that is not there yet is carried out
+    once the sim answers (the sim drops what an fcu it has not adopted sends: it must not be lost)."""
+    probe = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    probe.bind(("127.0.0.1", 0))
+    hil_port = probe.getsockname()[1]
+    probe.close()
+    token = "4242"
+    child = [sys.executable, "-m", "fcuemu.tools.child"]
+    group = ProcessGroup()
+    conn = None
+    try:
+        group.spawn("fcu", child + ["fcu", "--instance", "7", "--hil", f"udpout:127.0.0.1:{hil_port}",
+                                    "--pair-token", token, "--no-api-link", "--no-gcs-link",
+                                    "--mavlink", "udp:127.0.0.1:0", "--state-dir", "none"])
+        ready = group.wait_ready("fcu", 30.0)
+        conn = mavutil.mavlink_connection(f"udpout:127.0.0.1:{ready['links']['extra0']['port']}",
+                                          source_system=245, source_component=190, dialect="common")
+        conn.mav.heartbeat_send(m.MAV_TYPE_GCS, m.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+        assert conn.wait_heartbeat(timeout=10) is not None
+        sysid = ready["sysid"]
+        conn.mav.command_long_send(sysid, 1, SIM_CONTROL_CMD, 0, SIM_STEP, 5, float("nan"), 0, 0, 0, 0)
+        ack = conn.recv_match(type="COMMAND_ACK", blocking=True, timeout=10)
+        assert ack is not None and ack.command == SIM_CONTROL_CMD and ack.result == m.MAV_RESULT_IN_PROGRESS
+        group.spawn("sim", child + ["sim", "--instance", "7", "--hil", f"udp:127.0.0.1:{hil_port}",
+                                    "--pair-token", token, "--speed", "0", "--start-paused"])
+        group.wait_ready("sim", 30.0)
+        deadline = time.monotonic() + 20.0
+        final = None
+        while final is None and time.monotonic() < deadline:  # sent once: no client re-send helps here
+            a = conn.recv_match(type="COMMAND_ACK", blocking=True, timeout=0.5)
+            if a is not None and a.command == SIM_CONTROL_CMD and a.result != m.MAV_RESULT_IN_PROGRESS:
+                final = a
+        assert final is not None, "the step commanded before the sim answered was lost"
+        assert final.result == m.MAV_RESULT_ACCEPTED and final.result_param2 == 5 * 4
+    finally:
+        if conn is not None:
+            conn.close()
+        group.stop()
