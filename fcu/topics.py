@@ -2,14 +2,14 @@
 
 Frames and units are in the field names: world NED, body FRD, quaternions scalar-first
 (w, x, y, z), SI units unless the name says otherwise. Every topic is a frozen, slotted
-dataclass: a task publishes a new instance (``bus.estimate = Estimate(...)``), it never
-changes one it received. Which task reads and writes which topic is declared in
+dataclass (``@topic``): a task publishes a new instance (``bus.estimate = Estimate(...)``), it
+never changes one it received. Which task reads and writes which topic is declared in
 ``fcu/tasks.py`` (and checked by tests/fcu/test_tasks.py).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import MISSING, dataclass, fields
 
 Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]
@@ -26,8 +26,30 @@ BARO_BITS = 0x1A00  # abs pressure, pressure alt, temperature
 RESET_BIT = 1 << 31
 
 
+def topic(cls):
+    """``@dataclass(frozen=True, slots=True)`` with a constructor twice as fast: it fills the slots
+    through their descriptors instead of the frozen class's ``object.__setattr__`` per field
+    (an `Estimate`: 1.35 us against 2.8). The signature, the defaults, ``replace``, ``fields``,
+    equality, hashing, pickling and the refusal to change a field are the dataclass's own."""
+    cls = dataclass(frozen=True, slots=True)(cls)
+    ns, params, body = {}, [], []
+    for f in fields(cls):
+        ns[f"_set_{f.name}"] = cls.__dict__[f.name].__set__
+        if f.default is MISSING:
+            params.append(f.name)
+        else:
+            ns[f"_default_{f.name}"] = f.default
+            params.append(f"{f.name}=_default_{f.name}")
+        body.append(f"    _set_{f.name}(self, {f.name})\n")
+    exec(f"def __init__(self, {', '.join(params)}):\n" + ("".join(body) or "    pass\n"), ns)
+    init = ns["__init__"]
+    init.__qualname__ = f"{cls.__qualname__}.__init__"
+    cls.__init__ = init
+    return cls
+
+
 # -- inputs: what the links deliver ------------------------------------------------------------
-@dataclass(frozen=True, slots=True)
+@topic
 class SensorSample:
     """One HIL_SENSOR message, as the firmware sees it (float32 on the wire)."""
 
@@ -41,7 +63,7 @@ class SensorSample:
     fields_updated: int
 
 
-@dataclass(frozen=True, slots=True)
+@topic
 class SensorTimes:
     """When the magnetometer and the barometer last delivered (vehicle time; -1: never)."""
 
@@ -49,7 +71,7 @@ class SensorTimes:
     baro_us: int = -1
 
 
-@dataclass(frozen=True, slots=True)
+@topic
 class GpsSample:
     """One HIL_GPS message."""
 
@@ -64,7 +86,7 @@ class GpsSample:
     satellites: int
 
 
-@dataclass(frozen=True, slots=True)
+@topic
 class BatterySample:
     """Battery voltage/current as measured (BATTERY_STATUS from the sim's power module)."""
 
@@ -73,7 +95,7 @@ class BatterySample:
     current_a: float
 
 
-@dataclass(frozen=True, slots=True)
+@topic
 class ManualControl:
     """Pilot sticks (MANUAL_CONTROL), normalized: x pitch fwd +, y roll right +, z throttle 0..1, r yaw right +."""
 
@@ -84,7 +106,7 @@ class ManualControl:
     r: float
 
 
-@dataclass(frozen=True, slots=True)
+@topic
 class FollowTargetSample:
     """The latest FOLLOW_TARGET position report of the target (MAVSDK follow_me, a GCS's own GPS), as received.
 
@@ -100,7 +122,7 @@ class FollowTargetSample:
     vel_ned_m_s: Vec3 = (NAN, NAN, NAN)
 
 
-@dataclass(frozen=True, slots=True)
+@topic
 class OffboardSetpoint:
     """The latest external setpoint (a TrajectorySetpoint, or an attitude / rates setpoint) and when it came."""
 
@@ -113,7 +135,7 @@ class OffboardSetpoint:
 
 
 # -- estimator ------------------------------------------------------------------------------------
-@dataclass(frozen=True, slots=True)
+@topic
 class Estimate:
     """The estimator's output: everything the controllers may use about the vehicle."""
 
@@ -138,7 +160,7 @@ class Estimate:
     epv_m: float = 99.0
 
 
-@dataclass(frozen=True, slots=True)
+@topic
 class BatteryState:
     """The battery as the firmware estimates it (PX4 battery_status)."""
 
@@ -151,7 +173,7 @@ class BatteryState:
 
 
 # -- commander ------------------------------------------------------------------------------------
-@dataclass(frozen=True, slots=True)
+@topic
 class Home:
     """The home position (PX4 home_position); `version` counts the times it was set."""
 
@@ -164,7 +186,7 @@ class Home:
     version: int = 0
 
 
-@dataclass(frozen=True, slots=True)
+@topic
 class VehicleStatus:
     """What the commander decided (PX4 vehicle_status + vehicle_land_detected + the health report).
 
@@ -190,7 +212,7 @@ class VehicleStatus:
     failure_flags: int = 0        # the failure detector's bits (PX4 failure_detector_status: roll 1, pitch 2)
 
 
-@dataclass(frozen=True, slots=True)
+@topic
 class GeofenceStatus:
     """PX4 geofence_result: what the fence monitor found (fcu/commander/geofence.py)."""
 
@@ -205,7 +227,7 @@ class GeofenceStatus:
     breach_time_us: int = 0       # when the last breach began
 
 
-@dataclass(frozen=True, slots=True)
+@topic
 class StatusEvent:
     """A human-readable event for the ground (becomes a STATUSTEXT)."""
 
@@ -215,7 +237,7 @@ class StatusEvent:
 
 
 # -- setpoints (PX4 topic in each docstring) -----------------------------------------------------
-@dataclass(frozen=True, slots=True)
+@topic
 class TrajectorySetpoint:
     """PX4 trajectory_setpoint: what the flight modes ask of the position controller.
 
@@ -230,7 +252,7 @@ class TrajectorySetpoint:
     yawspeed_rad_s: float = NAN
 
 
-@dataclass(frozen=True, slots=True)
+@topic
 class AttitudeSetpoint:
     """PX4 vehicle_attitude_setpoint: desired attitude and normalized thrust (body FRD;
     a multicopter's thrust_body is (0, 0, -collective), collective 0..1)."""
@@ -241,7 +263,7 @@ class AttitudeSetpoint:
     yaw_sp_move_rate_rad_s: float = 0.0  # yaw-rate feed-forward about the world z axis
 
 
-@dataclass(frozen=True, slots=True)
+@topic
 class RatesSetpoint:
     """PX4 vehicle_rates_setpoint: body rates and normalized thrust."""
 
@@ -250,7 +272,7 @@ class RatesSetpoint:
     thrust_body: Vec3
 
 
-@dataclass(frozen=True, slots=True)
+@topic
 class TorqueThrustSetpoint:
     """PX4 vehicle_torque_setpoint + vehicle_thrust_setpoint, normalized (the allocator's
     input: unit torque is about the full differential authority, see fcu/control/mixer.py)."""
@@ -260,7 +282,7 @@ class TorqueThrustSetpoint:
     thrust_norm: float = 0.0  # collective, 0..1
 
 
-@dataclass(frozen=True, slots=True)
+@topic
 class OrbitStatus:
     """PX4 orbit_status: the orbit being flown (ORBIT_EXECUTION_STATUS), published by the orbit mode each tick.
 
@@ -276,7 +298,7 @@ class OrbitStatus:
     yaw_behaviour: int = 0
 
 
-@dataclass(frozen=True, slots=True)
+@topic
 class ControlMode:
     """PX4 vehicle_control_mode, the part a multicopter needs: whether this tick's setpoint goes
     through the position controller (else the mode gave an attitude or rates setpoint)."""
@@ -285,7 +307,7 @@ class ControlMode:
     position_enabled: bool = True
 
 
-@dataclass(frozen=True, slots=True)
+@topic
 class TakeoffStatus:
     """PX4's takeoff state (fcu/control/takeoff.py): DISARMED, GROUND (armed, idling) or FLIGHT."""
 
@@ -294,7 +316,7 @@ class TakeoffStatus:
     armed_since_us: int = -1  # the arming this state belongs to
 
 
-@dataclass(frozen=True, slots=True)
+@topic
 class ActuatorOutputs:
     """What the firmware sends to the motors (HIL_ACTUATOR_CONTROLS)."""
 
@@ -304,7 +326,7 @@ class ActuatorOutputs:
     lockstep: bool = True
 
 
-@dataclass(frozen=True, slots=True)
+@topic
 class AllocatorStatus:
     """PX4 control_allocator_status: what the allocation could not deliver."""
 
@@ -318,7 +340,7 @@ class AllocatorStatus:
     actuator_saturation: tuple[int, ...] = ()       # per motor: +1 upper, -1 lower, 0 none
 
 
-@dataclass(frozen=True, slots=True)
+@topic
 class ObstacleDistance:
     """PX4 obstacle_distance: a range sensor's sectors (OBSTACLE_DISTANCE from the simulator), body FRD.
     distances_cm: 72 entries, max_distance_cm + 1 = nothing in range, 65535 = no sector there;

@@ -50,6 +50,7 @@ class Child:
         self.ready: dict | None = None
         self.summary: dict | None = None
         self.lines: list = []
+        self.exited = threading.Event()  # set by the reader once the process has been reaped
 
     @property
     def pid(self) -> int:
@@ -129,6 +130,7 @@ class ProcessGroup:
                 else:
                     sys.stdout.write(line)
         child.proc.wait()
+        child.exited.set()
         child.events.put({"event": "exit", "rc": child.proc.returncode})
         self._exit_events.put(child.name)
 
@@ -171,9 +173,9 @@ class ProcessGroup:
             _signal_group(c.proc, signal.SIGTERM)
         deadline = time.monotonic() + grace_s
         for c in alive:
-            try:
-                c.proc.wait(timeout=max(0.0, deadline - time.monotonic()))
-            except subprocess.TimeoutExpired:
+            # The reader thread reaps the child: its event wakes us at the exit (Popen.wait with a
+            # timeout polls, up to 50 ms late per child).
+            if not c.exited.wait(max(0.0, deadline - time.monotonic())) and c.proc.poll() is None:
                 _signal_group(c.proc, signal.SIGKILL)
                 c.proc.wait()
         # Reap group members that outlived their leader (none expected).
