@@ -73,6 +73,7 @@ class ProcessGroup:
         self._stderr = stderr
         self._lock = threading.Lock()
         self._exit_events: "queue.Queue[str]" = queue.Queue()
+        self._exit_order: list[str] = []  # children's names as their readers reaped them
         self._cleanups: list = []
 
     def __enter__(self):
@@ -130,6 +131,7 @@ class ProcessGroup:
                 else:
                     sys.stdout.write(line)
         child.proc.wait()
+        self._exit_order.append(child.name)
         child.exited.set()
         child.events.put({"event": "exit", "rc": child.proc.returncode})
         self._exit_events.put(child.name)
@@ -150,13 +152,13 @@ class ProcessGroup:
         return child.ready
 
     def poll_failure(self) -> str | None:
-        """Name the first child that exited (with its status); None while all run."""
-        if self.failure is None:
-            for child in self.children.values():
-                rc = child.proc.poll()
-                if rc is not None:
-                    self.failure = f"{child.name} exited with status {rc}"
-                    break
+        """Name the first child that exited (with its status); None while all run.
+
+        First in time, as the reader threads reaped them: a killed fcu takes its sim with it a
+        moment later, and the report names the fcu."""
+        if self.failure is None and self._exit_order:
+            child = self.children[self._exit_order[0]]
+            self.failure = f"{child.name} exited with status {child.proc.returncode}"
         return self.failure
 
     def wait_any_exit(self, timeout_s: float | None) -> str | None:

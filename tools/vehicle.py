@@ -237,6 +237,7 @@ class SimVehicle:
                                 lambda a: a.command == command and a.result != m.MAV_RESULT_IN_PROGRESS
                                 and (accept is None or accept(a)))
             except VehicleError:
+                self.check_alive()  # a process that died ends the exchange now, not at its deadline
                 if time.monotonic() >= deadline:
                     raise VehicleError(f"command {command}: no final COMMAND_ACK within {timeout_s:.1f} s")
                 confirmation = min(255, confirmation + 1)

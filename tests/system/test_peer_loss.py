@@ -2,6 +2,7 @@
 
 import os
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -118,6 +119,34 @@ def test_sitl_launcher_exits_nonzero_naming_the_dead_process(victim):
         left = subprocess.run(["ps", "-o", "pid=", "--ppid", str(proc.pid)], capture_output=True, text=True).stdout
         assert not left.strip()
     finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+
+
+@pytest.mark.parametrize("victim", ["sim", "fcu"])
+def test_a_scenario_whose_process_dies_ends_in_one_line_naming_it(victim):
+    listener = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)  # the fcu's extra link: it is flying once it talks
+    listener.bind(("127.0.0.1", 0))
+    listener.settimeout(30)
+    proc = subprocess.Popen([sys.executable, "-m", "fcuemu.tools.cli", "sitl", "--scenario", "hover", "--duration",
+                             "600", "--speed", "1", "--mavlink", f"udpout:127.0.0.1:{listener.getsockname()[1]}"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        listener.recv(65535)
+        children = subprocess.run(["ps", "-o", "pid=,args=", "--ppid", str(proc.pid)], capture_output=True,
+                                  text=True).stdout.splitlines()
+        pid = next(int(c.split()[0]) for c in children if f"tools.child {victim} " in c + " ")
+        os.kill(pid, signal.SIGKILL)
+        out, err = proc.communicate(timeout=30)
+        assert proc.returncode == 3, (out, err)
+        assert "Traceback" not in err
+        lines = [line for line in err.splitlines() if line.startswith("fcuemu sitl:")]
+        assert len(lines) == 1 and f"scenario hover: {victim} exited with status -9" in lines[0], err
+        left = subprocess.run(["ps", "-o", "pid=", "--ppid", str(proc.pid)], capture_output=True, text=True).stdout
+        assert not left.strip()
+    finally:
+        listener.close()
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()

@@ -5,6 +5,9 @@ from __future__ import annotations
 import sys
 import time
 
+from ..launcher import LaunchError
+from ..sitl import EXIT_CHILD_DIED
+from ..vehicle import VehicleError
 from .assertions import evaluate_all
 from .drivers import PilDriver
 from .format import ScenarioError, load
@@ -24,11 +27,15 @@ def fly(spec, scenario_name: str, seed_given: bool, airframe_given: bool, durati
         return 2
     spec.duration_s = None  # the scenario ends the run, not the sim
     wall0 = time.monotonic()
-    driver = PilDriver(sc, spec=spec, log_dir=spec.log_dir)
     try:
-        run = ScenarioRunner(sc, driver).run()
-    finally:
-        driver.stop()
+        driver = PilDriver(sc, spec=spec, log_dir=spec.log_dir)
+        try:
+            run = ScenarioRunner(sc, driver).run()
+        finally:
+            driver.stop()
+    except (LaunchError, VehicleError) as e:  # a process died or stopped answering: say so, in one line
+        print(f"fcuemu sitl: scenario {sc.name}: {e}", file=sys.stderr)
+        return EXIT_CHILD_DIED
     wall = time.monotonic() - wall0
     print(f"scenario {sc.name} ({sc.airframe}, {sc.controller}, seed {sc.seed}): {sc.duration_s:.1f} s of vehicle "
           f"time in {wall:.2f} s wall ({sc.duration_s / wall:.1f}x)")
