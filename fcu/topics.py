@@ -31,7 +31,7 @@ def topic(cls):
     through their descriptors instead of the frozen class's ``object.__setattr__`` per field
     (an `Estimate`: 1.35 us against 2.8). The signature, the defaults, ``replace``, ``fields``,
     equality, hashing, pickling and the refusal to change a field are the dataclass's own."""
-    cls = dataclass(frozen=True, slots=True)(cls)
+    cls = dataclass(frozen=True, slots=True, init=False)(cls)  # the constructor is ours, below
     ns, params, body = {}, [], []
     for f in fields(cls):
         ns[f"_set_{f.name}"] = cls.__dict__[f.name].__set__
