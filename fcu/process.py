@@ -10,7 +10,8 @@ the last ~0.3 ms) runs the tick on the latest sample, under SCHED_FIFO where the
 system allows it (`--rt-priority`, as PX4 on Linux; the summary says which).
 
 The sim may start before or after us: until its first datagram the fcu greets it with a
-HEARTBEAT every 20 ms (for up to `--hil-connect-timeout` s). Once connected, if the sim
+HEARTBEAT every 20 ms (for up to `--hil-connect-timeout` s), and a client's commands for the
+sim (time control, disturbances, snapshots) wait until it has answered. Once connected, if the sim
 goes silent for `--peer-timeout` wall seconds the fcu fails safe: it cuts the motors,
 tells every client (STATUSTEXT, severity CRITICAL) and exits with status 3. Either
 timeout exits with status 3. SIGTERM / Ctrl-C end it cleanly with a summary.

@@ -32,6 +32,7 @@ import time
 
 EVENT_PREFIX = "@fcuemu "
 CHILD_MODULE = "fcuemu.tools.child"  # `python -m CHILD_MODULE PROGRAM ARGS...` (tools/child.py)
+EXIT_CHILD_DIED = 3  # a launcher's exit status when one of its children died under it
 _prestarted: dict[str, subprocess.Popen] = {}
 
 

@@ -20,10 +20,8 @@ from fcuemu.iolib.args import parse_assignments
 from fcuemu.iolib.wire import API_BASE_PORT, GCS_PORT, MAX_INSTANCES
 
 from .airframes import airframe_arg
-from .launcher import LaunchError, ProcessGroup
+from .launcher import EXIT_CHILD_DIED, LaunchError, ProcessGroup
 from .vehicle_spec import DEFAULT_HOME, VehicleSpec, start_vehicle
-
-EXIT_CHILD_DIED = 3
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

@@ -34,6 +34,9 @@ import tempfile
 import time
 
 os.environ.setdefault("MAVLINK20", "1")
+# mavutil loads its default dialect at import ("all": ~50 ms); ours is common (PX4's), and every
+# connection here names it. A dialect the caller chose stays.
+os.environ.setdefault("MAVLINK_DIALECT", "common")
 from pymavlink import mavutil  # noqa: E402
 
 from fcuemu.iolib import snapshot as snap  # noqa: E402

@@ -5,8 +5,7 @@ from __future__ import annotations
 import sys
 import time
 
-from ..launcher import LaunchError
-from ..sitl import EXIT_CHILD_DIED
+from ..launcher import EXIT_CHILD_DIED, LaunchError
 from ..vehicle import VehicleError
 from .assertions import evaluate_all
 from .drivers import PilDriver
