@@ -414,7 +414,7 @@ class FcuProcess:
     def _loop_lockstep(self, poller, by_fd) -> int:
         next_house = time.monotonic() + HIL_HELLO_S
         hil = self.hil.transport
-        gov = SpinGovernor(LOCKSTEP_SPIN_S if hil.datagram else 0.0)
+        gov = SpinGovernor(LOCKSTEP_SPIN_S)  # UDP or a serial line: spins only while samples come quickly
         self.spin = gov
         while True:
             if (self.sample_gap_s < LOCKSTEP_SPIN_S and (spin := gov.check(time.perf_counter()))

@@ -254,7 +254,7 @@ class UdpIn(_Udp):
             self._send_clients(data)
 
 
-class _Stream:
+class _SocketStream:
     datagram = False
 
     def write(self, data: bytes) -> None:
@@ -276,7 +276,7 @@ class _Stream:
             chunks.append(data)
 
 
-class TcpIn(_Stream):
+class TcpIn(_SocketStream):
     """A TCP server: any number of clients, each gets every frame.
 
     `fileno()` is an epoll descriptor watching the listening socket and every client,
@@ -347,7 +347,7 @@ class TcpIn(_Stream):
             self._epoll.close()
 
 
-class TcpClient(_Stream):
+class TcpClient(_SocketStream):
     """Connects to a TCP server (MAVProxy's tcp:, a vehicle's tcpin:), retrying until the timeout.
 
     A client's link is its one connection: when the server goes away, recv()/send() raise
@@ -392,7 +392,7 @@ class TcpClient(_Stream):
         self.sock.close()
 
 
-class _Stream(_Spin):
+class _FdStream(_Spin):
     """A byte stream on one file descriptor `_fd` (a serial device, a pty's controlling end)."""
 
     datagram = False
@@ -437,7 +437,7 @@ class _Stream(_Spin):
             view = view[n:]
 
 
-class Serial(_Stream):
+class Serial(_FdStream):
     """A serial device (real, or a pty from `fcuemu vserial` or the simulator) through pyserial."""
 
     kind = "serial"
@@ -470,7 +470,7 @@ def open_raw_pty() -> tuple[int, int, str]:
     return master, slave, os.ttyname(slave)
 
 
-class PtyDevice(_Stream):
+class PtyDevice(_FdStream):
     """The device side of a serial line the simulator offers: a pseudo-terminal whose terminal end
     (`device`, /dev/pts/N) the firmware opens as its serial port. Bytes go straight between the two
     processes, with no pump between them; the line is not throttled (the HIL link in lockstep)."""

@@ -265,6 +265,10 @@ class SimLink(SimCommands):
         On UDP this blocks in one recv with a kernel timeout per datagram (no select, no
         draining reads): at 250 Hz x 50 the system calls are a large share of a cycle."""
         if not self.t.datagram:
+            # A serial line as fast as it goes (the fcu on our pty): its answer comes within the
+            # fcu's step, as on UDP. A paced line (the vserial pump) takes its baud-rate time.
+            if self.speed == 0 and (spin := self.spin.check(time.perf_counter())):
+                self.t.spin_readable(spin)
             return self._receive(wait_s)
         spin = self.spin.check(time.perf_counter())
         if spin:
