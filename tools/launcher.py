@@ -72,7 +72,6 @@ class ProcessGroup:
         self.children: dict[str, Child] = {}
         self.failure: str | None = None
         self._stderr = stderr
-        self._lock = threading.Lock()
         self._exit_events: "queue.Queue[str]" = queue.Queue()
         self._exit_order: list[str] = []  # children's names as their readers reaped them
         self._cleanups: list = []
