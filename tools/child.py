@@ -41,30 +41,26 @@ def die_with_parent() -> None:
 
 
 def main() -> int:
-    die_with_parent()
-    if hasattr(signal, "SIGXFSZ"):  # a file-size limit makes a write fail (handled), not the process die
-        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
     if len(sys.argv) < 2:
         print("usage: python -m fcuemu.tools.child sim|fcu|vserial|view ARGS...", file=sys.stderr)
         return 2
-    program, argv = sys.argv[1], sys.argv[2:]
+    return run(sys.argv[1], sys.argv[2:])
+
+
+def run(program: str, argv: list[str]) -> int:
+    """Run PROGRAM with its arguments (`["-"]`: take them from stdin); its exit status. Also the
+    entry of a child forked from a launcher that has the program's modules imported
+    (tools/launcher.py `fork_programs`)."""
+    die_with_parent()
+    if hasattr(signal, "SIGXFSZ"):  # a file-size limit makes a write fail (handled), not the process die
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
     warm = argv == ["-"]
-    if program == "sim":
-        from fcuemu.sim.__main__ import main as entry
-    elif program == "fcu":
-        from fcuemu.fcu.__main__ import main as entry
-    elif program == "vserial":
-        from fcuemu.tools.vserial import main as entry
-    elif program == "view":
-        from fcuemu.tools.view.cli import main as entry
-    else:
+    entry = _entry(program)
+    if entry is None:
         print(f"tools.child: unknown program {program!r}", file=sys.stderr)
         return 2
     if warm:
-        import importlib
-
-        for module in PRELOAD.get(program, ()):
-            importlib.import_module(module)
+        preload(program)
         argv = _arguments_from_stdin()
         if argv is None:
             return 0
@@ -75,6 +71,29 @@ def main() -> int:
     except BrokenPipeError:  # the launcher, reading our stdout, went first
         quiet_stdout()
         return 0
+
+
+def _entry(program: str):
+    if program == "sim":
+        from fcuemu.sim.__main__ import main
+    elif program == "fcu":
+        from fcuemu.fcu.__main__ import main
+    elif program == "vserial":
+        from fcuemu.tools.vserial import main
+    elif program == "view":
+        from fcuemu.tools.view.cli import main
+    else:
+        return None
+    return main
+
+
+def preload(program: str) -> None:
+    """Import what the program runs on before it has its arguments (its entry and PRELOAD)."""
+    import importlib
+
+    _entry(program)
+    for module in PRELOAD.get(program, ()):
+        importlib.import_module(module)
 
 
 def _arguments_from_stdin() -> list[str] | None:

@@ -1,7 +1,8 @@
 """Start, supervise and stop the sim and fcu processes (and a vserial bridge): one place for all.
 
 Used by `fcuemu sitl`, `pil`, `campaign`, `bench` and the tests. Guarantees:
-- every child runs in its own session (its own process group) and dies with us: the
+- every child runs in its own session (a forked one, `fork_programs`: its own process group
+  in ours) and dies with us: the
   children arm PR_SET_PDEATHSIG from the FCUEMU_PARENT_PID we pass them, and `stop()`
   (called from `finally` / the context manager) sends SIGTERM, then SIGKILL after a grace
   period, to each group;
@@ -15,7 +16,9 @@ Used by `fcuemu sitl`, `pil`, `campaign`, `bench` and the tests. Guarantees:
   prestarted child imports its program, then waits on stdin for its arguments and does
   nothing a peer could see (no socket, no file, no output) until it has them. The next
   `spawn` of that program adopts it. One never adopted (the command failed its checks)
-  reads end-of-file when the launcher exits and ends quietly.
+  reads end-of-file when the launcher exits and ends quietly;
+- `fork_programs(program, ...)` lets a launcher that has those programs' modules imported (a
+  campaign's run process) fork them instead of starting an interpreter (tools/forked.py).
 """
 
 from __future__ import annotations
@@ -34,6 +37,7 @@ EVENT_PREFIX = "@fcuemu "
 CHILD_MODULE = "fcuemu.tools.child"  # `python -m CHILD_MODULE PROGRAM ARGS...` (tools/child.py)
 EXIT_CHILD_DIED = 3  # a launcher's exit status when one of its children died under it
 _prestarted: dict[str, subprocess.Popen] = {}
+_forked: set[str] = set()  # programs this process forks (fork_programs)
 
 
 class LaunchError(RuntimeError):
@@ -85,6 +89,11 @@ class ProcessGroup:
 
     def spawn(self, name: str, argv: list[str], stdout_lines: bool = False) -> Child:
         proc = self._adopt(argv) if self._stderr is None else None
+        if proc is None and self._stderr is None and argv[:3] == [sys.executable, "-m", CHILD_MODULE] \
+                and len(argv) > 3 and argv[3] in _forked:
+            from .forked import ForkedProcess
+
+            proc = ForkedProcess(argv[3:])
         if proc is None:
             proc = subprocess.Popen(
                 argv, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=self._stderr,
@@ -200,6 +209,12 @@ def prestart(*programs: str) -> None:
             _prestarted[program] = subprocess.Popen(
                 [sys.executable, "-m", CHILD_MODULE, program, "-"], stdin=subprocess.PIPE,
                 stdout=subprocess.PIPE, env=child_env(), start_new_session=True, text=True, bufsize=1)
+
+
+def fork_programs(*programs: str) -> None:
+    """From now on, `spawn` forks these programs from this process, which must have their modules
+    imported (tools/child.py PRELOAD), instead of starting `python -m fcuemu.tools.child`."""
+    _forked.update(programs)
 
 
 def _discard_prestarted() -> None:

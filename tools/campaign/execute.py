@@ -295,8 +295,14 @@ class RunHandle:
         if self.pid is not None and self.exitcode is None:
             _signal_session(self.pid, signal.SIGKILL)
         if self.pid is not None:
-            sweep(self.pid, signal.SIGKILL)
+            self._sweep()
         self._kill_at = None
+
+    def _sweep(self) -> None:
+        """SIGKILL what the run left: the children it started (their environment names it) and
+        those it forked (they stay in its session, tools/forked.py)."""
+        sweep(self.pid, signal.SIGKILL)
+        kill_session(self.pid, signal.SIGKILL)
 
     def wait(self, timeout_s: float) -> bool:
         deadline = time.monotonic() + timeout_s
@@ -316,7 +322,7 @@ class RunHandle:
                 self.hard_kill()
                 self.wait(5.0)
             self.t_end = self.t_end or time.monotonic()
-            sweep(self.pid, signal.SIGKILL)
+            self._sweep()
             result = self._read_result()
             if result.get("status") == "error" and not result.get("log_tail"):
                 result["log_tail"] = _tail(os.path.join(self.scratch, "run.log"))

@@ -27,6 +27,7 @@ from fcuemu.iolib.files import atomic_write, atomic_write_with
 from ..scenario import format as scenario_format
 from ..scenario.assertions import evaluate, evaluate_all, signals
 from ..scenario.drivers import MilDriver, PilDriver
+from ..launcher import fork_programs
 from ..scenario.runner import ScenarioRunner
 from . import toml_out
 from .spec import METRIC_KINDS
@@ -37,6 +38,7 @@ STEP_SIGNALS = ("t", "x", "y", "z", "vx", "vy", "vz", "alt", "roll", "pitch", "y
                 "sp_x", "sp_y", "sp_z", "sp_vx", "sp_vy", "sp_vz", "sp_yaw", "thrust",
                 "u1", "u2", "u3", "u4", "armed", "on_ground", "ref_x", "ref_y", "ref_z", "ref_yaw", "ref_alt")
 RESULT = "result.json"
+FORKED = ("sim", "fcu")  # the children a run forks rather than starts (its server preloads them)
 STEPS = "steps.npz"
 PIDS = "children.json"
 
@@ -87,6 +89,7 @@ def _die_with(server_pid: int, engine_pid: int) -> None:
 def main(spec: dict, scratch: str, engine_pid: int) -> None:
     server_pid = os.getppid()
     os.setsid()
+    fork_programs(*FORKED)  # our server imported them: no interpreter to start per child
     for s in (signal.SIGTERM, signal.SIGINT, signal.SIGHUP):
         signal.signal(s, _on_signal)
     _die_with(server_pid, engine_pid)

@@ -68,6 +68,10 @@ def serve() -> int:
 
     signal.signal(signal.SIGTERM, on_term)
     from fcuemu.tools.campaign import runproc  # noqa: F401,E402  - the preload: every import a run needs
+    from fcuemu.tools.child import preload
+
+    for program in runproc.FORKED:  # and its sim and fcu: a run forks them (tools/forked.py)
+        preload(program)
 
     try:
         _emit({"event": "ready", "pid": os.getpid()})

@@ -34,7 +34,9 @@ def _server(tmp_path, monkeypatch):
 
 
 def _leftovers(pid: int) -> list:
-    return execute.sweep(pid, 0)  # signal 0: just find them
+    """What a run left, found as the engine finds it (signal 0: just find): the children it started
+    (their environment names it) and those it forked (they stay in its session)."""
+    return execute.sweep(pid, 0) + execute.kill_session(pid, 0)
 
 
 def _scratch_dirs(run_id: str) -> list:
@@ -56,8 +58,9 @@ def test_a_mil_run_returns_its_verdict_metrics_and_steps(campaign):
 
 
 def test_a_run_over_its_wall_timeout_is_stopped_with_everything_it_started(campaign):
-    rs = campaign.expand()[1]  # PIL: stopped while the sim and fcu processes start
-    h = execute.RunHandle(rs.spec, timeout_s=0.8).start()
+    rs = campaign.expand()[1]  # PIL, long enough to be flying when its 0.8 s are up
+    long = {**rs.spec, "scenario": {**rs.spec["scenario"], "duration_s": 600.0}}
+    h = execute.RunHandle(long, timeout_s=0.8).start()
     while not h.poll():
         time.sleep(0.02)
     result, steps = h.collect()
