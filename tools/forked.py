@@ -89,7 +89,7 @@ class ForkedProcess:
 
 
 def _child(argv: list[str], stdout_fd: int, parent: int) -> None:
-    rc = 70
+    rc = 1
     try:
         os.setpgid(0, 0)
         os.dup2(stdout_fd, 1)
@@ -110,12 +110,17 @@ def _child(argv: list[str], stdout_fd: int, parent: int) -> None:
         from fcuemu.tools.child import run
 
         rc = run(argv[0], argv[1:])
-    except SystemExit as e:
-        rc = e.code if isinstance(e.code, int) else 2 if e.code else 0
-    except BaseException:  # noqa: BLE001 - said on stderr, as an exec'd child would
+    except SystemExit as e:  # as the interpreter ends an exec'd child: a message is said, status 1
+        if isinstance(e.code, int) or e.code is None:
+            rc = e.code or 0
+        else:
+            print(e.code, file=sys.stderr)
+            rc = 1
+    except BaseException:  # noqa: BLE001 - said on stderr, status 1, as an exec'd child would
         import traceback
 
         traceback.print_exc()
+        rc = 1
     finally:
         for f in (sys.stdout, sys.stderr):
             try:
