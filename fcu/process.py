@@ -232,9 +232,7 @@ class FcuProcess:
         if not t.datagram:  # a serial line: a byte stream
             data = t.recv()
             if data:
-                if self.last_hil_rx is None:
-                    self._sim_answered()
-                self.last_hil_rx = time.monotonic()
+                self._heard_sim()
                 ep.stats.rx_bytes += len(data)
                 # The sim writes a cycle's frames at once, the sensor sample last: when the read
                 # ends with it, the sample takes the fast path and the rest goes to pymavlink.
@@ -269,9 +267,7 @@ class FcuProcess:
             if msgs:
                 self._on_hil(msgs)
         if got:
-            if self.last_hil_rx is None:
-                self._sim_answered()
-            self.last_hil_rx = time.monotonic()
+            self._heard_sim()
 
     def _on_hil(self, msgs) -> None:
         fw = self.fw
@@ -314,12 +310,14 @@ class FcuProcess:
             return
         self.hil.send(msg)
 
-    def _sim_answered(self) -> None:
-        """The sim's first datagram: send it the commands that waited for it."""
+    def _heard_sim(self) -> None:
+        """The sim said something; the first time, send it the commands that waited for it."""
+        first = self.last_hil_rx is None
         self.last_hil_rx = time.monotonic()
-        waiting, self._to_sim_waiting = self._to_sim_waiting, []
-        for msg in waiting:
-            self.hil.send(msg)
+        if first:
+            waiting, self._to_sim_waiting = self._to_sim_waiting, []
+            for msg in waiting:
+                self.hil.send(msg)
 
     def _task_hil_out(self, t_us: int) -> None:
         out = self.fw.bus.actuator_outputs
