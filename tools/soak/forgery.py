@@ -23,6 +23,7 @@ from ..vehicle import SimVehicle  # noqa: E402
 from .senders import UdpSender  # noqa: E402
 
 KEY_TEXT = "fcuemu soak signing key"
+WINDOW = 32  # signed commands sent ahead of their answers
 
 
 def _codec(key: bytes | None, link_id: int = 7, timestamp: int | None = None):
@@ -47,24 +48,46 @@ def _commands(mav, sysid: int, n: int) -> list:
     return out
 
 
-def _acks(sender: UdpSender, parser, settle_s: float) -> int:
-    """COMMAND_ACKs for REQUEST_MESSAGE among what comes back, until `settle_s` passes with none."""
-    n = 0
-    quiet_until = time.monotonic() + settle_s
-    while time.monotonic() < quiet_until:
-        got = sender.recv_all()
+class _Acks:
+    """The COMMAND_ACKs for REQUEST_MESSAGE that come back on the sender's socket, counted as read."""
+
+    def __init__(self, sender: UdpSender, parser):
+        self.sender, self.parser, self.n = sender, parser, 0
+
+    def read(self) -> bool:
+        """Reads what is waiting; whether anything was."""
+        got = self.sender.recv_all()
         for data in got:
-            for m in parser.parse_buffer(data) or []:
+            for m in self.parser.parse_buffer(data) or []:
                 if m.get_type() == "COMMAND_ACK" and m.command == mavlink.MAV_CMD_REQUEST_MESSAGE:
-                    n += 1
-                    quiet_until = time.monotonic() + settle_s
-        if not got:
-            time.sleep(0.01)
-    return n
+                    self.n += 1
+        return bool(got)
+
+    def settle(self, settle_s: float) -> int:
+        """Reads until `settle_s` passes with no ACK; the count so far, then starts again from 0."""
+        quiet_until = time.monotonic() + settle_s
+        while time.monotonic() < quiet_until:
+            n = self.n
+            if not self.read():
+                time.sleep(0.01)
+            if self.n != n:
+                quiet_until = time.monotonic() + settle_s
+        n, self.n = self.n, 0
+        return n
 
 
-def _send(sender: UdpSender, frames: list, per_datagram: int = 8) -> None:
+def _send(sender: UdpSender, frames: list, acks: _Acks | None = None, window: int = WINDOW,
+          settle_s: float = 1.5, per_datagram: int = 8) -> None:
+    """The frames, `per_datagram` to a datagram. With `acks` (commands that are answered), no more than
+    `window` go unanswered at a time: each answer is a datagram of its own, and the kernel charges a
+    small datagram a whole buffer's worth against our socket's queue, so a few hundred answers not
+    yet read would overflow it. A wait that sees no answer for `settle_s` gives up and sends on."""
     for i in range(0, len(frames), per_datagram):
+        if acks is not None:
+            deadline = time.monotonic() + settle_s
+            while i - acks.n > window and time.monotonic() < deadline:
+                if not acks.read():
+                    time.sleep(0.001)
         sender.send(b"".join(frames[i:i + per_datagram]))
 
 
@@ -86,22 +109,23 @@ def forged_commands(seed: int, n_forged: int, n_control: int = 200, settle_s: fl
         good = _codec(key)
         sender.send(mavlink.MAVLink_heartbeat_message(mavlink.MAV_TYPE_GCS, 0, 0, 0, 0, 3).pack(good))
         rows = {}
+        acks = _Acks(sender, parser)
         control = _commands(good, v.sysid, n_control)
-        _send(sender, control)
-        rows["control (signed)"] = {"sent": n_control, "answered": _acks(sender, parser, settle_s)}
+        _send(sender, control, acks, settle_s=settle_s)
+        rows["control (signed)"] = {"sent": n_control, "answered": acks.settle(settle_s)}
         per = max(1, n_forged // 3)
         t0 = time.monotonic()
         _send(sender, _commands(_codec(None), v.sysid, per))
-        rows["unsigned"] = {"sent": per, "answered": _acks(sender, parser, settle_s)}
+        rows["unsigned"] = {"sent": per, "answered": acks.settle(settle_s)}
         _send(sender, _commands(_codec(wrong), v.sysid, per))
-        rows["wrong key"] = {"sent": per, "answered": _acks(sender, parser, settle_s)}
+        rows["wrong key"] = {"sent": per, "answered": acks.settle(settle_s)}
         replays = [control[i % len(control)] for i in range(n_forged - 2 * per)]
         _send(sender, replays)
-        rows["replayed"] = {"sent": len(replays), "answered": _acks(sender, parser, settle_s)}
+        rows["replayed"] = {"sent": len(replays), "answered": acks.settle(settle_s)}
         wall = time.monotonic() - t0
         after = _commands(good, v.sysid, 20)
-        _send(sender, after)
-        rows["signed, after"] = {"sent": len(after), "answered": _acks(sender, parser, settle_s)}
+        _send(sender, after, acks, settle_s=settle_s)
+        rows["signed, after"] = {"sent": len(after), "answered": acks.settle(settle_s)}
         alive = v.group.poll_failure() is None
         sender.close()
     finally:
@@ -109,5 +133,6 @@ def forged_commands(seed: int, n_forged: int, n_control: int = 200, settle_s: fl
     forged = sum(r["sent"] for k, r in rows.items() if k in ("unsigned", "wrong key", "replayed"))
     accepted = sum(r["answered"] for k, r in rows.items() if k in ("unsigned", "wrong key", "replayed"))
     return {"batches": rows, "forged": forged, "forged_accepted": accepted, "alive": alive, "forged_wall_s": wall,
+            "window": WINDOW,
             "ok": accepted == 0 and alive and rows["control (signed)"]["answered"] == n_control
             and rows["signed, after"]["answered"] == len(after)}

@@ -61,7 +61,9 @@ def markdown(res: dict, command: str, machine: str) -> str:
               "A vehicle started with `--signing-key`; at one link, COMMAND_LONG REQUEST_MESSAGE (each answered "
               "at once with a COMMAND_ACK when accepted) in batches: signed with the key (the control), unsigned, "
               "signed with another key, and the control's frames replayed byte for byte; the ACKs of each batch "
-              "are counted.", "", "| batch | sent | answered |", "|---|---|---|"]
+              f"are counted (the signed batches are sent at most {s['window']} commands ahead of their answers, "
+              "which would overflow the client's socket queue otherwise).", "",
+              "| batch | sent | answered |", "|---|---|---|"]
         for name, b in s["batches"].items():
             L.append(f"| {name} | {b['sent']} | {b['answered']} |")
         L += ["", f"**{s['forged_accepted']} of {s['forged']} forged commands accepted** "
