@@ -70,6 +70,10 @@ async def run() -> None:
         async for mode in drone.telemetry.flight_mode():
             if mode == FlightMode.FOLLOW_ME:
                 break
+        # The follow_me plugin turns active on the HEARTBEAT it reads itself, which may come just after
+        # telemetry has reported the mode; set_target_location answers NOT_ACTIVE until then.
+        while not await drone.follow_me.is_active():
+            await asyncio.sleep(0.05)
         print(f"flight mode {mode}", flush=True)
 
         start, walked = time.monotonic(), 0.0

@@ -85,6 +85,10 @@ async def run() -> None:
         async for mode in telemetry.subscribe_flight_mode():
             if mode == FlightMode.FOLLOW_ME:
                 break
+        # The follow_me plugin turns active on the HEARTBEAT it reads itself, which may come just after
+        # telemetry has reported the mode; set_target_location answers NOT_ACTIVE until then.
+        while not await follow.is_active():
+            await asyncio.sleep(0.05)
         print(f"flight mode {mode.name}", flush=True)
 
         start, walked = time.monotonic(), 0.0
