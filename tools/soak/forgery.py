@@ -79,9 +79,9 @@ class _Acks:
 def _send(sender: UdpSender, frames: list, acks: _Acks | None = None, window: int = WINDOW,
           settle_s: float = 1.5, per_datagram: int = 8) -> None:
     """The frames, `per_datagram` to a datagram. With `acks` (commands that are answered), no more than
-    `window` go unanswered at a time: each answer is a datagram of its own, and the kernel charges a
-    small datagram a whole buffer's worth against our socket's queue, so a few hundred answers not
-    yet read would overflow it. A wait that sees no answer for `settle_s` gives up and sends on."""
+    `window` go unanswered at a time: each answer is a datagram of its own, which the kernel charges
+    ~830 bytes of our socket's 208 kB queue (Linux's default), so ~250 answers not yet read fill it
+    and the rest are dropped. A wait that sees no answer for `settle_s` gives up and sends on."""
     for i in range(0, len(frames), per_datagram):
         if acks is not None:
             deadline = time.monotonic() + settle_s
